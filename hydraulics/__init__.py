@@ -1,0 +1,30 @@
+"""Hydraulic chamber models of the rammer's drives (MODEL.md §3), pure Python.
+
+Each physical part is a small piece that can be used and tested alone:
+
+- :mod:`hydraulics.orifice`: the regularised square-root orifice (eqs. 13, 14, 27, 28);
+- :mod:`hydraulics.source`: the pulsating pressure source (eq. 15);
+- :mod:`hydraulics.chamber`: a compressible oil volume with the vapour-pressure floor
+  (eqs. 10, 11, 25, 26);
+- :mod:`hydraulics.circuit`: the linear regenerative circuit (§3a) and the rotary
+  motor with its distributor (§3b), which the simulation steps once per time step.
+
+SI units throughout; gauge pressures (tank = 0 Pa).  Nothing here knows MuJoCo.
+"""
+
+from .chamber import Chamber
+from .circuit import Circuit, LinearCircuit, RotaryCircuit
+from .distributor import Distributor
+from .orifice import Orifice, orifice_flow
+from .source import PulsatingSource
+
+__all__ = [
+    "Chamber",
+    "Circuit",
+    "Distributor",
+    "LinearCircuit",
+    "Orifice",
+    "PulsatingSource",
+    "RotaryCircuit",
+    "orifice_flow",
+]

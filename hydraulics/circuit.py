@@ -1,0 +1,192 @@
+"""The two drive circuits, stepped once per simulation step.
+
+The simulation hands a circuit the drive's position and velocity (and the
+acceleration, for a second-order coupling) at the start of each step; the
+circuit advances its pressures over the step with classical RK4, holding the
+mechanics on the Taylor path x + v τ + ½ a τ², and returns the mean drive
+force (or torque) over the step, which MuJoCo then applies as a constant
+control during that step.
+"""
+
+from __future__ import annotations
+
+import math
+
+from .chamber import Chamber
+from .distributor import Distributor
+from .orifice import Orifice
+from .source import PulsatingSource
+
+__all__ = ["Circuit", "LinearCircuit", "RotaryCircuit"]
+
+
+class Circuit:
+    """Common stepping for both motors.
+
+    Subclasses define ``rates(t, pos, vel, p1, p2) -> (dp1, dp2, q_supply, qa, qb)``
+    and ``drive(p1, p2)`` (force in N, or torque in N·m for the rotary motor).
+
+    State after :meth:`step`: ``p1``, ``p2`` at the end of the step; the flows
+    ``q_supply``, ``qa``, ``qb`` at its start; ``cavitation`` (ever) and
+    ``cavitating`` (on the last step).
+    """
+
+    chamber1: Chamber
+    chamber2: Chamber
+    source: PulsatingSource
+
+    def __init__(self) -> None:
+        self.reset()
+
+    def reset(self, p1: float = 0.0, p2: float = 0.0) -> None:
+        """All at rest, p1 = p2 = 0 (MODEL.md §3c)."""
+        self.p1 = self.chamber1.floor(p1)
+        self.p2 = self.chamber2.floor(p2)
+        self.q_supply = 0.0
+        self.qa = 0.0
+        self.qb = 0.0
+        self.cavitation = False
+        self.cavitating = False
+
+    def rates(self, t, pos, vel, p1, p2):  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def drive(self, p1: float, p2: float) -> float:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def force_now(self) -> float:
+        """The drive force (torque) at the current pressures."""
+        return self.drive(self.p1, self.p2)
+
+    def step(self, t: float, dt: float, pos: float, vel: float, acc: float = 0.0) -> float:
+        """Advance the pressures from t to t + dt; return the mean drive over the step."""
+        rates = self.rates
+        floor1 = self.chamber1.floor
+        floor2 = self.chamber2.floor
+        h = 0.5 * dt
+        p1, p2 = self.p1, self.p2
+        pos_h = pos + vel * h + 0.5 * acc * h * h
+        vel_h = vel + acc * h
+        pos_1 = pos + vel * dt + 0.5 * acc * dt * dt
+        vel_1 = vel + acc * dt
+
+        a1, b1, qs, qa, qb = rates(t, pos, vel, p1, p2)
+        p1b, p2b = floor1(p1 + h * a1), floor2(p2 + h * b1)
+        a2, b2, _, _, _ = rates(t + h, pos_h, vel_h, p1b, p2b)
+        p1c, p2c = floor1(p1 + h * a2), floor2(p2 + h * b2)
+        a3, b3, _, _, _ = rates(t + h, pos_h, vel_h, p1c, p2c)
+        p1d, p2d = floor1(p1 + dt * a3), floor2(p2 + dt * b3)
+        a4, b4, _, _, _ = rates(t + dt, pos_1, vel_1, p1d, p2d)
+
+        n1 = p1 + dt * (a1 + 2.0 * (a2 + a3) + a4) / 6.0
+        n2 = p2 + dt * (b1 + 2.0 * (b2 + b3) + b4) / 6.0
+        f1, f2 = floor1(n1), floor2(n2)
+        self.cavitating = (f1 != n1) or (f2 != n2) or p1 <= self.chamber1.p_vap \
+            or p2 <= self.chamber2.p_vap
+        if self.cavitating:
+            self.cavitation = True
+        self.p1, self.p2 = f1, f2
+        self.q_supply, self.qa, self.qb = qs, qa, qb
+        # Simpson's rule on the stage pressures: the drive is linear in p.
+        m1 = (p1 + 2.0 * (p1b + p1c) + f1) / 6.0
+        m2 = (p2 + 2.0 * (p2b + p2c) + f2) / 6.0
+        return self.drive(m1, m2)
+
+
+class LinearCircuit(Circuit):
+    """The regenerative (differential) linear motor of MODEL.md §3a.
+
+    The source feeds the cap side through R1 (Q_G, eq. 13 read as the source
+    flow); the rod side returns its oil to the cap side through R2 (Q_2,
+    eq. 14), so Q_1 = Q_G + Q_2 (eq. 12) enters the cap side.
+    """
+
+    def __init__(self, *, piston_diameter: float, rod_diameter: float, stroke: float,
+                 R1: float, R2: float, C01: float, C02: float, compressibility: float,
+                 source: PulsatingSource, p_cr: float, p_vap: float,
+                 Z1: float = 0.0, Z2: float = 0.0):
+        if not 0 < rod_diameter < piston_diameter:
+            raise ValueError("need 0 < rod_diameter < piston_diameter")
+        self.S1 = math.pi * piston_diameter ** 2 / 4.0                       # eq. 9
+        self.S2 = math.pi * (piston_diameter ** 2 - rod_diameter ** 2) / 4.0  # eq. 9
+        self.stroke = stroke
+        self.source = source
+        self.orifice1 = Orifice(R1, p_cr)
+        self.orifice2 = Orifice(R2, p_cr)
+        # eq. 10: C1 = C01 + b_L S1 x;  eq. 11: C2 = C02 + b_L S2 (h − x)
+        self.chamber1 = Chamber(C01, compressibility * self.S1, 0.0, +1.0, Z1, p_vap)
+        self.chamber2 = Chamber(C02, compressibility * self.S2, stroke, -1.0, Z2, p_vap)
+        super().__init__()
+
+    @classmethod
+    def from_config(cls, cfg) -> LinearCircuit:
+        return cls(
+            piston_diameter=cfg["linear.piston_diameter"], rod_diameter=cfg["linear.rod_diameter"],
+            stroke=cfg["linear.stroke"], R1=cfg["linear.R1"], R2=cfg["linear.R2"],
+            C01=cfg["linear.C01"], C02=cfg["linear.C02"],
+            compressibility=cfg["linear.liquid_compressibility"],
+            source=PulsatingSource(cfg["source.pressure_mean"], cfg["source.pressure_amplitude"],
+                                   cfg["source.pulsation_frequency"]),
+            p_cr=cfg["hydraulics.orifice_transition"], p_vap=cfg["hydraulics.vapour_pressure"],
+            Z1=cfg["hydraulics.loss_Z1"], Z2=cfg["hydraulics.loss_Z2"])
+
+    def rates(self, t, x, v, p1, p2):
+        """(dp1/dt, dp2/dt, Q_G, Q_1, Q_2) — eqs. 10–14 with S2 in eq. 11."""
+        q_g = self.orifice1.flow(self.source.pressure(t) - p1)   # eq. 13 (source flow)
+        q_2 = self.orifice2.flow(p2 - p1)                        # eq. 14
+        q_1 = q_g + q_2                                          # eq. 12
+        dp1 = self.chamber1.rate(p1, q_1 - self.S1 * v, x)       # eq. 10
+        dp2 = self.chamber2.rate(p2, self.S2 * v - q_2, x)       # eq. 11
+        return dp1, dp2, q_g, q_1, q_2
+
+    def drive(self, p1: float, p2: float) -> float:
+        """F_RAM = p1 S1 − p2 S2 (eq. 9)."""
+        return p1 * self.S1 - p2 * self.S2
+
+
+class RotaryCircuit(Circuit):
+    """The rotary motor behind a three-position distributor (MODEL.md §3b).
+
+    Inlet from the source through R1(t) (eq. 27), outlet to the tank through
+    R2(t) (eq. 28 with p_T, as decided), constant capacities C1, C2.
+    """
+
+    def __init__(self, *, displacement: float, C1: float, C2: float,
+                 distributor: Distributor, source: PulsatingSource, p_cr: float,
+                 p_vap: float, tank_pressure: float = 0.0, Z1: float = 0.0, Z2: float = 0.0):
+        self.Dm = displacement / (2.0 * math.pi)   # eq. 23: V_G / 2π
+        self.distributor = distributor
+        self.source = source
+        self.p_cr = p_cr
+        self.tank_pressure = tank_pressure
+        self.chamber1 = Chamber(C1, 0.0, 0.0, 1.0, Z1, p_vap)
+        self.chamber2 = Chamber(C2, 0.0, 0.0, 1.0, Z2, p_vap)
+        super().__init__()
+
+    @classmethod
+    def from_config(cls, cfg) -> RotaryCircuit:
+        return cls(
+            displacement=cfg["rotary.displacement"], C1=cfg["rotary.C1"], C2=cfg["rotary.C2"],
+            distributor=Distributor(cfg["rotary.R1_start"], cfg["rotary.R2_start"],
+                                    cfg["rotary.R1"], cfg["rotary.R2"], cfg["rotary.opening_time"]),
+            source=PulsatingSource(cfg["source.pressure_mean"], cfg["source.pressure_amplitude"],
+                                   cfg["source.pulsation_frequency"]),
+            p_cr=cfg["hydraulics.orifice_transition"], p_vap=cfg["hydraulics.vapour_pressure"],
+            tank_pressure=cfg["rotary.tank_pressure"],
+            Z1=cfg["hydraulics.loss_Z1"], Z2=cfg["hydraulics.loss_Z2"])
+
+    def rates(self, t, phi, omega, p1, p2):
+        """(dp1/dt, dp2/dt, Q_1, Q_1, Q_2) — eqs. 25–28."""
+        g1, g2 = self.distributor.conductances(t)
+        pcr2 = self.p_cr * self.p_cr
+        d1 = self.source.pressure(t) - p1
+        d2 = p2 - self.tank_pressure
+        q_1 = g1 * d1 / math.sqrt(math.sqrt(d1 * d1 + pcr2))     # eq. 27
+        q_2 = g2 * d2 / math.sqrt(math.sqrt(d2 * d2 + pcr2))     # eq. 28 (to the tank)
+        dp1 = self.chamber1.rate(p1, q_1 - self.Dm * omega, 0.0)  # eq. 25
+        dp2 = self.chamber2.rate(p2, self.Dm * omega - q_2, 0.0)  # eq. 26
+        return dp1, dp2, q_1, q_1, q_2
+
+    def drive(self, p1: float, p2: float) -> float:
+        """M_T = (V_G / 2π)(p1 − p2) (eq. 23)."""
+        return self.Dm * (p1 - p2)

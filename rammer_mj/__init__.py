@@ -1,0 +1,39 @@
+"""rammer-mj: a physics model of the hydraulic rammer of the 152 mm SPH Mod. 77.
+
+Public API::
+
+    import rammer_mj
+    cfg = rammer_mj.load_config(overrides={"mechanics.elevation_deg": 45})
+    model = rammer_mj.build_model(cfg)            # mujoco.MjModel
+    result = rammer_mj.run_trial(cfg)             # or engine="reference"
+    result.summary["v_shell_end"], result["v_shell"]
+
+SI units throughout (m, kg, s, N, Pa, m³/s); elevation in degrees.
+"""
+
+from .config import PARAMS, Config, ConfigError, load_config
+from .model import MODEL_PATH, build_model, build_spec
+from .results import COLUMNS, TABLE1_SEPARATE_PROJECTILE, TrialResult, verdict
+from .simulation import REASONS, Simulation, run_trial
+from .stability import check_timestep, step_limits
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "COLUMNS",
+    "MODEL_PATH",
+    "PARAMS",
+    "REASONS",
+    "TABLE1_SEPARATE_PROJECTILE",
+    "Config",
+    "ConfigError",
+    "Simulation",
+    "TrialResult",
+    "build_model",
+    "build_spec",
+    "check_timestep",
+    "load_config",
+    "run_trial",
+    "step_limits",
+    "verdict",
+]

@@ -1,0 +1,193 @@
+"""The ``rammer-mj`` command: trial, compare, view, sweep, static-force, keys.
+
+Conventions every subcommand keeps: SI inside, people's units on screen
+(MPa, mm, m/s, °); a bad input is one line on stderr naming the key and the
+fix, exit status 2, nothing written; results are written atomically.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from .config import PARAMS, ConfigError, load_config
+
+__all__ = ["main", "build_parser", "config_from_args", "add_config_options", "Progress",
+           "default_out", "fail"]
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a usage error is one line and exit status 2."""
+
+    def error(self, message: str):  # noqa: D401 - argparse API
+        self.exit(2, f"{self.prog}: {message}; see `{self.prog} --help`\n")
+
+
+def add_config_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--config", metavar="FILE.toml",
+                   help="configuration file (TOML, MODEL.md §5 keys)")
+    p.add_argument("--set", metavar="KEY=VALUE", action="append", default=[], dest="overrides",
+                   help="override one key, e.g. --set mechanics.elevation_deg=45 (repeatable)")
+
+
+def config_from_args(args: argparse.Namespace):
+    return load_config(getattr(args, "config", None), getattr(args, "overrides", None) or None)
+
+
+def default_out(kind: str) -> Path:
+    return Path("rammer-runs") / f"{kind}-{time.strftime('%Y%m%d-%H%M%S')}"
+
+
+def fail(message: str) -> ConfigError:
+    return ConfigError(message)
+
+
+class Progress:
+    """A tqdm bar over simulated time on a terminal (stderr); silent otherwise."""
+
+    def __init__(self, total: float, desc: str, enabled: bool | None = None):
+        if enabled is None:
+            enabled = sys.stderr.isatty()
+        self.bar = None
+        if enabled:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=round(total, 4), desc=desc, unit="s sim", leave=False,
+                            bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.3f}/{total:.3f} s "
+                                       "[{elapsed}<{remaining}]", file=sys.stderr)
+
+    def __call__(self, t: float, t_max: float) -> None:
+        if self.bar is not None:
+            self.bar.update(round(t, 4) - self.bar.n)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def _mpa(p: float) -> str:
+    return f"{p / 1e6:.2f} MPa"
+
+
+def format_summary(s: dict[str, Any]) -> str:
+    """The short human summary of a trial (people's units)."""
+    lines = []
+    head = f"{s['motor']} motor, elevation {s['config']['mechanics']['elevation_deg']:g}°, " \
+           f"engine {s['engine']}"
+    lines.append(head)
+    if s["rammed"]:
+        lines.append(f"  rammed in          {s['t_ram']:.3f} s  (clearance taken up at "
+                     f"{(s['t_engage'] or 0):.3f} s)")
+        lines.append(f"  shell velocity     {s['v_shell_end']:.3f} m/s at the end position "
+                     f"(rammer {s['v_rammer_end']:.3f} m/s)")
+        lo_hi = "0.3–3 m/s"
+        words = {"within": f"within Table 1 ({lo_hi}, separate-loading projectile)",
+                 "below": f"BELOW Table 1 ({lo_hi}): the shell may fall back",
+                 "above": f"ABOVE Table 1 ({lo_hi}): too hard a ram"}
+        lines.append(f"  verdict            {s['verdict']}: {words[s['verdict']]}")
+    else:
+        lines.append(f"  NOT RAMMED: {s['reason']} at {s['t_end']:.3f} s")
+        lines.append("  verdict            not rammed")
+    lines.append(f"  p1 peak / steady   {_mpa(s['p1_max'])} / {_mpa(s['p1_mean_steady'])}")
+    lines.append(f"  p2 peak / steady   {_mpa(s['p2_max'])} / {_mpa(s['p2_mean_steady'])}")
+    lines.append(f"  mean supply flow   {s['q_supply_mean'] * 1e3:.3f} L/s "
+                 f"({s['q_supply_mean']:.3e} m³/s)")
+    cav = "YES: a pressure reached the vapour floor" if s["cavitation"] else "no"
+    lines.append(f"  cavitation         {cav}")
+    return "\n".join(lines)
+
+
+def cmd_trial(args: argparse.Namespace) -> int:
+    from .simulation import run_trial
+
+    cfg = config_from_args(args)
+    from .stability import check_timestep
+
+    check_timestep(cfg)  # refuse before anything is created
+    if args.every < 1:
+        raise ConfigError(f"--every {args.every}: use a whole number ≥ 1")
+    out = Path(args.out) if args.out else default_out("trial")
+    bar = Progress(cfg["solver.duration"], f"ram ({args.engine})",
+                   None if not args.quiet else False)
+    try:
+        result = run_trial(cfg, engine=args.engine, progress=bar)
+    finally:
+        bar.close()
+    result.write(out, every=args.every, plot=not args.no_plot)
+    if not args.quiet:
+        print(format_summary(result.summary))
+        print(f"  written            {out}/timeseries.csv, summary.json"
+              + ("" if args.no_plot else ", ram.png"))
+    return 0
+
+
+def cmd_keys(args: argparse.Namespace) -> int:
+    for p in PARAMS:
+        unit = f" [{p.unit}]" if p.unit else ""
+        print(f"{p.key:34s} = {p.default!r:>10}{unit:14s} {p.source:10s} {p.doc}")
+    return 0
+
+
+# Subcommands that live elsewhere register themselves through these hooks
+# (module, function): imported lazily so `rammer-mj trial` needs no viser or dask.
+_PLUGINS: list[tuple[str, str]] = [
+    ("rammer_mj.compare", "register"),
+    ("rammer_mj.sweep", "register"),
+    ("rammer_mj.staticforce", "register"),
+    ("viewer.cli", "register"),
+]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="rammer-mj", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version="rammer-mj 0.1.0")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    p = sub.add_parser("trial", help="run one ram headless and write its results")
+    add_config_options(p)
+    p.add_argument("--engine", choices=("mujoco", "reference"), default="mujoco",
+                   help="mujoco (the simulation, default) or reference "
+                        "(independent Radau solution)")
+    p.add_argument("--out", metavar="DIR", help="output folder (default rammer-runs/trial-<time>)")
+    p.add_argument("--every", type=int, default=1, metavar="N",
+                   help="write every N-th step to timeseries.csv (default 1)")
+    p.add_argument("--no-plot", action="store_true", help="skip ram.png")
+    p.add_argument("--quiet", "-q", action="store_true", help="no summary, no progress bar")
+    p.set_defaults(func=cmd_trial)
+
+    p = sub.add_parser("keys", help="list the configuration keys, defaults and sources")
+    p.set_defaults(func=cmd_keys)
+
+    import importlib
+
+    for module, func in _PLUGINS:
+        try:
+            mod = importlib.import_module(module)
+        except ModuleNotFoundError as err:
+            if err.name and module.startswith(err.name):
+                continue  # that part is not built yet
+            raise
+        getattr(mod, func)(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    func: Callable[[argparse.Namespace], int] = args.func
+    try:
+        return int(func(args) or 0)
+    except ConfigError as err:
+        print(f"rammer-mj {args.command}: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"rammer-mj {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,366 @@
+"""Configuration: the keys of MODEL.md §5, their defaults, types and ranges.
+
+A configuration is a flat, validated mapping ``"section.key" -> value`` in SI
+units (the one exception, ``mechanics.elevation_deg``, is in degrees because
+that is the key's name).  It is read from TOML, overridden with
+``KEY=VALUE`` strings, and every bad input raises :class:`ConfigError`, whose
+one-line message names the key and the fix.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import tomllib
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+__all__ = [
+    "PARAMS",
+    "Config",
+    "ConfigError",
+    "Param",
+    "load_config",
+    "PROJECTILE_PRESETS",
+]
+
+
+class ConfigError(ValueError):
+    """A bad input.  ``str(err)`` is the whole one-line message for the user."""
+
+    def __init__(self, message: str, key: str | None = None):
+        super().__init__(message)
+        self.key = key
+
+
+@dataclass(frozen=True)
+class Param:
+    key: str
+    default: Any
+    kind: str  # "float", "bool" or "choice"
+    unit: str = ""
+    source: str = ""
+    doc: str = ""
+    lo: float | None = None
+    hi: float | None = None
+    lo_open: bool = False  # True: the bound itself is not allowed
+    hi_open: bool = False
+    choices: tuple[str, ...] = ()
+
+    def range_text(self) -> str:
+        if self.kind == "choice":
+            return "one of " + ", ".join(f'"{c}"' for c in self.choices)
+        if self.kind == "bool":
+            return "true or false"
+        unit = f" {self.unit}" if self.unit else ""
+        if self.lo is not None and self.hi is not None:
+            left = ">" if self.lo_open else "≥"
+            right = "<" if self.hi_open else "≤"
+            return f"a number {left} {self.lo:g} and {right} {self.hi:g}{unit}"
+        if self.lo is not None:
+            return f"a number {'>' if self.lo_open else '≥'} {self.lo:g}{unit}"
+        if self.hi is not None:
+            return f"a number {'<' if self.hi_open else '≤'} {self.hi:g}{unit}"
+        return f"a finite number{unit}"
+
+
+def _f(key, default, unit, source, doc, lo=None, hi=None, lo_open=False, hi_open=False):
+    return Param(key, float(default), "float", unit, source, doc, lo, hi, lo_open, hi_open)
+
+
+# MODEL.md §5, in its order.  Ranges are what the model can meaningfully take.
+PARAMS: tuple[Param, ...] = (
+    _f("mechanics.rammer_mass", 15.0, "kg", "paper", "rammer mass m_r", 0, 1e4, lo_open=True),
+    _f("ammunition.projectile_mass", 43.5, "kg", "paper", "projectile mass m_s (152 mm)", 0, 1e4,
+       lo_open=True),
+    _f("mechanics.clearance", 0.020, "m", "paper", "clearance δx, rammer head to shell base",
+       0, 0.5),
+    _f("mechanics.linkage_stiffness", 2.0e5, "N/m", "assumed", "linkage stiffness k_RAM", 0, 1e9,
+       lo_open=True),
+    _f("mechanics.linkage_damping", 0.0, "N·s/m", "paper", "linkage damping c_RAM", 0, 1e6),
+    _f("mechanics.tray_friction", 0.15, "", "assumed", "shell-tray friction coefficient f", 0, 1.0),
+    _f("mechanics.elevation_deg", 0.0, "°", "input", "elevation angle j", -5, 75),
+    Param("mechanics.rammer_weight", True, "bool", "", "decided",
+          "include the rammer's own weight along the tray (false reproduces eq. 8)"),
+    _f("mechanics.ram_length", 1.65, "m", "assumed", "shell travel to the end position L_ram",
+       0, 100, lo_open=True),
+    _f("source.pressure_mean", 3.9e6, "Pa", "paper", "mean source pressure p_mean", 0, 1e8,
+       lo_open=True),
+    _f("source.pressure_amplitude", 0.2e6, "Pa", "paper", "source pulsation amplitude", 0, 1e8),
+    _f("source.pulsation_frequency", 15.0, "Hz", "paper", "source pulsation frequency f_p", 0, 1e4),
+    _f("linear.piston_diameter", 0.050, "m", "assumed", "piston diameter D", 0, 1, lo_open=True),
+    _f("linear.rod_diameter", 0.045, "m", "assumed", "rod diameter d", 0, 1, lo_open=True),
+    _f("linear.stroke", 1.747, "m", "paper", "rammer stroke h", 0, 100, lo_open=True),
+    _f("linear.damping", 1380.0, "N·s/m", "paper", "motor damping b_D", 0, 1e7),
+    _f("linear.R1", 2.2e11, "Pa·s²/m⁶", "paper", "input resistance R1", 0, 1e18, lo_open=True),
+    _f("linear.R2", 1.14e12, "Pa·s²/m⁶", "paper", "output resistance R2", 0, 1e18, lo_open=True),
+    _f("linear.C01", 2e-11, "m³/Pa", "paper", "cap-side base capacity C01", 0, 1e-6, lo_open=True),
+    _f("linear.C02", 2e-12, "m³/Pa", "paper", "rod-side base capacity C02", 0, 1e-6, lo_open=True),
+    _f("linear.liquid_compressibility", 6.8e-10, "1/Pa", "paper", "liquid compressibility b_L",
+       0, 1e-6),
+    _f("rotary.displacement", 3.9e-5, "m³/rev", "paper", "motor displacement V_G", 0, 1e-1,
+       lo_open=True),
+    _f("rotary.damping", 0.04, "N·m·s/rad", "paper", "motor damping b_DM", 0, 1e5),
+    _f("rotary.C1", 8e-12, "m³/Pa", "paper (exponent decided)", "inlet capacity C1", 0, 1e-6,
+       lo_open=True),
+    _f("rotary.C2", 6e-12, "m³/Pa", "paper (exponent decided)", "outlet capacity C2", 0, 1e-6,
+       lo_open=True),
+    _f("rotary.R1", 9.33e12, "Pa·s²/m⁶", "paper", "inlet resistance at full opening", 0, 1e18,
+       lo_open=True),
+    _f("rotary.R2", 1.23e12, "Pa·s²/m⁶", "paper", "outlet resistance at full opening", 0, 1e18,
+       lo_open=True),
+    _f("rotary.R1_start", 2.8e13, "Pa·s²/m⁶", "paper", "inlet resistance at the start", 0, 1e18,
+       lo_open=True),
+    _f("rotary.R2_start", 7.35e12, "Pa·s²/m⁶", "paper", "outlet resistance at the start", 0, 1e18,
+       lo_open=True),
+    _f("rotary.opening_time", 0.040, "s", "paper", "distributor opening time", 0, 10),
+    _f("rotary.pinion_radius", 0.022, "m", "assumed", "pinion radius i (x_r = i·φ)", 0, 1,
+       lo_open=True),
+    _f("rotary.rotor_inertia", 1.0e-3, "kg·m²", "assumed", "rotor and pinion inertia", 0, 100,
+       lo_open=True),
+    _f("rotary.tank_pressure", 0.0, "Pa", "decided", "tank pressure p_T", -1e5, 1e7),
+    _f("hydraulics.loss_Z1", 0.0, "m³/(s·Pa)", "paper", "loss coefficient Z1", 0, 1e-6),
+    _f("hydraulics.loss_Z2", 0.0, "m³/(s·Pa)", "paper", "loss coefficient Z2", 0, 1e-6),
+    _f("hydraulics.orifice_transition", 5e3, "Pa", "assumed", "orifice laminar transition p_cr",
+       0, 1e6, lo_open=True),
+    _f("hydraulics.vapour_pressure", -1e5, "Pa", "assumed", "vapour pressure floor (gauge)",
+       -101325, 0),
+    _f("solver.timestep", 1e-4, "s", "paper", "time step Δt", 0, 0.01, lo_open=True),
+    _f("solver.duration", 3.0, "s", "assumed", "longest trial t_max", 0, 600, lo_open=True),
+    Param("motor", "linear", "choice", "", "decided", "drive train", choices=("linear", "rotary")),
+)
+
+_BY_KEY = {p.key: p for p in PARAMS}
+
+# Fig. 4's projectiles.  The 122 mm mass is not in the paper (MODEL.md §5).
+PROJECTILE_PRESETS = {
+    "152mm": {"mass": 43.5, "source": "paper"},
+    "122mm": {"mass": 21.76, "source": "assumed (OF-462 HE, widely published)"},
+}
+
+
+def _flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    flat: dict[str, Any] = {}
+    for name, value in tree.items():
+        key = f"{prefix}{name}"
+        if isinstance(value, Mapping):
+            if key in _BY_KEY:
+                raise ConfigError(f"config: {key} must be a value, not a table; "
+                                  f"write {key} = <{_BY_KEY[key].range_text()}>", key)
+            flat.update(_flatten(value, key + "."))
+        else:
+            flat[key] = value
+    return flat
+
+
+def _unknown(key: str) -> ConfigError:
+    near = difflib.get_close_matches(key, list(_BY_KEY), n=1, cutoff=0.5)
+    if not near:  # a misspelt section with a right name, e.g. "mechanic.clearance"
+        tail = key.rsplit(".", 1)[-1]
+        near = [k for k in _BY_KEY if k.rsplit(".", 1)[-1] == tail][:1]
+    hint = f"did you mean {near[0]}?" if near else "see `rammer-mj keys` for the list"
+    return ConfigError(f"config: unknown key {key}; {hint}", key)
+
+
+def _coerce(param: Param, value: Any) -> Any:
+    key = param.key
+    fix = f"use {param.range_text()}"
+    if param.kind == "bool":
+        if not isinstance(value, bool):
+            raise ConfigError(f"config: {key} = {value!r} is not true/false; {fix}", key)
+        return value
+    if param.kind == "choice":
+        if not isinstance(value, str) or value not in param.choices:
+            raise ConfigError(f"config: {key} = {value!r} is not allowed; {fix}", key)
+        return value
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f"config: {key} = {value!r} is not a number; {fix}", key)
+    x = float(value)
+    if not math.isfinite(x):
+        raise ConfigError(f"config: {key} = {value!r} is not finite; {fix}", key)
+    bad = (
+        (param.lo is not None and (x < param.lo or (param.lo_open and x == param.lo)))
+        or (param.hi is not None and (x > param.hi or (param.hi_open and x == param.hi)))
+    )
+    if bad:
+        raise ConfigError(f"config: {key} = {x:g} is out of range; {fix}", key)
+    return x
+
+
+def _cross_check(v: Mapping[str, Any]) -> None:
+    """Constraints between keys (each message names the key to change)."""
+    if v["linear.rod_diameter"] >= v["linear.piston_diameter"]:
+        raise ConfigError(
+            f"config: linear.rod_diameter = {v['linear.rod_diameter']:g} m must be smaller than "
+            f"linear.piston_diameter = {v['linear.piston_diameter']:g} m; use a thinner rod",
+            "linear.rod_diameter")
+    reach = v["linear.stroke"] - v["mechanics.clearance"]
+    if v["mechanics.ram_length"] > reach:
+        raise ConfigError(
+            f"config: mechanics.ram_length = {v['mechanics.ram_length']:g} m is beyond the stroke; "
+            f"use at most linear.stroke - mechanics.clearance = {reach:g} m",
+            "mechanics.ram_length")
+    if v["source.pressure_amplitude"] > v["source.pressure_mean"]:
+        raise ConfigError(
+            f"config: source.pressure_amplitude = {v['source.pressure_amplitude']:g} Pa exceeds "
+            f"source.pressure_mean; use at most {v['source.pressure_mean']:g} Pa",
+            "source.pressure_amplitude")
+    for n in ("1", "2"):
+        start, full = v[f"rotary.R{n}_start"], v[f"rotary.R{n}"]
+        if start < full:
+            raise ConfigError(
+                f"config: rotary.R{n}_start = {start:g} is below rotary.R{n} = {full:g} "
+                f"(the distributor opens, so resistance falls); use rotary.R{n}_start ≥ {full:g}",
+                f"rotary.R{n}_start")
+    if v["rotary.tank_pressure"] < v["hydraulics.vapour_pressure"]:
+        raise ConfigError(
+            f"config: rotary.tank_pressure = {v['rotary.tank_pressure']:g} Pa is below "
+            f"hydraulics.vapour_pressure; use at least {v['hydraulics.vapour_pressure']:g} Pa",
+            "rotary.tank_pressure")
+
+
+class Config(Mapping[str, Any]):
+    """A validated, immutable configuration (flat keys, SI units)."""
+
+    __slots__ = ("_values",)
+
+    def __init__(self, values: Mapping[str, Any] | None = None):
+        merged = {p.key: p.default for p in PARAMS}
+        for key, value in (values or {}).items():
+            param = _BY_KEY.get(key)
+            if param is None:
+                raise _unknown(key)
+            merged[key] = _coerce(param, value)
+        _cross_check(merged)
+        self._values = merged
+
+    def __getitem__(self, key: str) -> Any:
+        try:
+            return self._values[key]
+        except KeyError:
+            raise _unknown(key) from None
+
+    def __iter__(self):
+        return iter(self._values)
+
+    def __len__(self) -> int:
+        return len(self._values)
+
+    def __repr__(self) -> str:
+        changed = {k: v for k, v in self._values.items() if v != _BY_KEY[k].default}
+        return f"Config({changed!r})"
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Config) and self._values == other._values
+
+    def __hash__(self) -> int:
+        return hash(tuple(self._values.items()))
+
+    def replace(self, overrides: Mapping[str, Any] | None = None, **kw: Any) -> Config:
+        """A new Config with some keys changed (``section__key=`` works as a keyword too)."""
+        new = dict(self._values)
+        new.update(overrides or {})
+        new.update({k.replace("__", "."): v for k, v in kw.items()})
+        return Config(new)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Nested ``{section: {key: value}}``, as in the TOML file."""
+        tree: dict[str, Any] = {}
+        for key, value in self._values.items():
+            *sections, name = key.split(".")
+            node = tree
+            for s in sections:
+                node = node.setdefault(s, {})
+            node[name] = value
+        return tree
+
+    def to_toml(self) -> str:
+        """The configuration as TOML (all keys), loadable by :func:`load_config`."""
+        tree = self.to_dict()
+        lines = [f"motor = {_toml_value(tree.pop('motor'))}"]
+        for section, table in tree.items():
+            lines.append(f"\n[{section}]")
+            for name, value in table.items():
+                p = _BY_KEY[f"{section}.{name}"]
+                unit = f"  # {p.unit}, {p.source}" if p.unit else f"  # {p.source}"
+                lines.append(f"{name} = {_toml_value(value)}{unit}")
+        return "\n".join(lines) + "\n"
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return f'"{value}"'
+    return repr(float(value))
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """``"mechanics.elevation_deg=45"`` -> ``("mechanics.elevation_deg", 45)``.
+
+    The value is read as a TOML value; a bare word (``motor=rotary``) is a string.
+    """
+    if "=" not in text:
+        raise ConfigError(f"--set {text!r} has no '='; write --set KEY=VALUE, "
+                          "e.g. --set mechanics.elevation_deg=45")
+    key, raw = (s.strip() for s in text.split("=", 1))
+    if key not in _BY_KEY:
+        raise _unknown(key)
+    if raw == "":
+        raise ConfigError(f"config: {key} has no value; write --set {key}=<value>", key)
+    lowered = raw.lower()
+    if lowered in ("nan", "+nan", "-nan", "inf", "+inf", "-inf", "infinity"):
+        value: Any = float(lowered.replace("infinity", "inf"))
+    else:
+        try:
+            value = tomllib.loads(f"v = {raw}")["v"]
+        except tomllib.TOMLDecodeError:
+            value = raw
+    return key, value
+
+
+def load_config(path: str | Path | None = None,
+                overrides: Mapping[str, Any] | Iterable[str] | None = None) -> Config:
+    """Read a TOML configuration (or the defaults) and apply overrides.
+
+    ``overrides`` is a mapping ``{"mechanics.elevation_deg": 45}`` or a list of
+    ``"KEY=VALUE"`` strings as given to ``--set``.
+    """
+    values: dict[str, Any] = {}
+    if path is not None:
+        p = Path(path)
+        try:
+            text = p.read_text(encoding="utf-8")
+        except FileNotFoundError:
+            raise ConfigError(f"config: cannot read {p}: no such file; check the path") from None
+        except (OSError, UnicodeDecodeError) as err:
+            reason = getattr(err, "strerror", None) or type(err).__name__
+            raise ConfigError(f"config: cannot read {p}: {reason}; check the file") from None
+        try:
+            tree = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as err:
+            raise ConfigError(f"config: {p} is not valid TOML ({err}); fix the syntax") from None
+        values.update(_flatten(tree))
+        for key in values:
+            if key not in _BY_KEY:
+                raise _unknown(key)
+    if overrides:
+        if isinstance(overrides, Mapping):
+            items = overrides.items()
+        else:
+            items = (parse_override(o) for o in overrides)
+        for key, value in items:
+            if key not in _BY_KEY:
+                raise _unknown(key)
+            values[key] = value
+    return Config(values)
+
+
+def param(key: str) -> Param:
+    """The schema entry of a key (raises ConfigError for an unknown one)."""
+    try:
+        return _BY_KEY[key]
+    except KeyError:
+        raise _unknown(key) from None

@@ -1,0 +1,253 @@
+"""The coupled trial: MuJoCo steps the mechanics, the hydraulic circuit supplies the drive.
+
+Each step: read the drive's position and velocity from MuJoCo, let the circuit
+advance its pressures over the step (RK4 on the predicted path, see
+:mod:`hydraulics.circuit`), apply its mean drive force (torque) as the
+actuator's control, switch the linkage damper on while the linkage pushes,
+and take one ``mj_step``.  Events end the trial (MODEL.md §1):
+
+- ``end position reached``: x_s = L_ram (the ram's result, ``t_ram`` by cubic
+  Hermite interpolation inside the step);
+- ``fell back``: the shell, having left the retainer, comes back onto it;
+- ``stroke stop``: the rammer is on its front stop and the shell stops short;
+- ``stalled``: rammer and shell both at rest for 50 ms;
+- ``duration exceeded``: ``solver.duration`` reached.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import mujoco
+import numpy as np
+
+from hydraulics import LinearCircuit, RotaryCircuit
+
+from .config import Config, load_config
+from .model import Handles, build_model
+from .results import TrialResult, make_result
+from .stability import check_timestep
+
+__all__ = ["run_trial", "Simulation", "REASONS"]
+
+REASONS = ("end position reached", "fell back", "stroke stop", "stalled", "duration exceeded")
+
+_REST_SPEED = 1e-4       # m/s: below this both bodies count as at rest
+_REST_TIME = 0.05        # s: how long at rest before "stalled"
+_CHECK_EVERY = 10        # steps between the slower event checks
+_CHUNK = 2000            # steps between progress reports
+
+
+def _hermite_root(x0, v0, x1, v1, dt, target):
+    """Time τ in [0, dt] at which the cubic Hermite path x(τ) reaches ``target``."""
+    lo, hi = 0.0, dt
+    for _ in range(60):
+        tau = 0.5 * (lo + hi)
+        s = tau / dt
+        h00 = 2 * s**3 - 3 * s**2 + 1
+        h10 = s**3 - 2 * s**2 + s
+        h01 = -2 * s**3 + 3 * s**2
+        h11 = s**3 - s**2
+        x = h00 * x0 + h10 * dt * v0 + h01 * x1 + h11 * dt * v1
+        if x < target:
+            lo = tau
+        else:
+            hi = tau
+    return 0.5 * (lo + hi)
+
+
+class Simulation:
+    """One trial's MuJoCo model, data and hydraulic circuit.
+
+    ``offload=True`` is the paper's off-load condition (§6 item 7): the shell
+    is held far ahead, so the linkage never engages; the trial runs until the
+    rammer reaches its front stop.
+    """
+
+    def __init__(self, config: Config | None = None, *, offload: bool = False):
+        self.config = cfg = config if config is not None else load_config()
+        self.limits = check_timestep(cfg)
+        self.offload = offload
+        self.model = build_model(cfg)
+        self.data = mujoco.MjData(self.model)
+        self.handles = Handles(self.model)
+        self.rotary = cfg["motor"] == "rotary"
+        self.circuit = (RotaryCircuit if self.rotary else LinearCircuit).from_config(cfg)
+        if offload:
+            # No shell: disable the linkage spring; the shell stays on its retainer.
+            self.model.tendon_stiffness[self.handles.linkage] = 0.0
+
+    def run(self, progress: Callable[[float, float], None] | None = None) -> TrialResult:
+        cfg, m, d, hd, circuit = self.config, self.model, self.data, self.handles, self.circuit
+        dt = cfg["solver.timestep"]
+        t_max = cfg["solver.duration"]
+        L = cfg["mechanics.ram_length"]
+        dx = cfg["mechanics.clearance"]
+        h = cfg["linear.stroke"]
+        c_link = cfg["mechanics.linkage_damping"]
+        k_link = cfg["mechanics.linkage_stiffness"]
+        i_r = cfg["rotary.pinion_radius"] if self.rotary else 1.0
+
+        mujoco.mj_resetData(m, d)
+        mujoco.mj_forward(m, d)
+        circuit.reset()
+        qpos, qvel, ctrl = d.qpos, d.qvel, d.ctrl
+        tendon_damping = m.tendon_damping
+        ir, is_ = hd.rammer_qpos, hd.shell_qpos
+        iv_r, iv_s = hd.rammer_dof, hd.shell_dof
+        idrive_q = hd.rotor_qpos if self.rotary else ir
+        idrive_v = hd.rotor_dof if self.rotary else iv_r
+        step = circuit.step
+        mj_step = mujoco.mj_step
+        offload = self.offload
+
+        n_max = int(math.floor(t_max / dt + 1e-9))
+        rec_q: list[list[float]] = []
+        rec_v: list[list[float]] = []
+        rec_p1: list[float] = []
+        rec_p2: list[float] = []
+        rec_qs: list[float] = []
+        add_q, add_v = rec_q.append, rec_v.append
+        add_p1, add_p2, add_qs = rec_p1.append, rec_p2.append, rec_qs.append
+
+        drive_v_prev = 0.0
+        t_engage = None
+        damper_on = False
+        reason = "duration exceeded"
+        rammed = False
+        left_retainer = False
+        front_stop = False
+        rest_since = None
+        n = 0
+        q = qpos.tolist()
+        v = qvel.tolist()
+        while n < n_max:
+            n_end = min(n + _CHUNK, n_max)
+            while n < n_end:
+                t = n * dt
+                add_q(q)
+                add_v(v)
+                add_p1(circuit.p1)
+                add_p2(circuit.p2)
+                vd = v[idrive_v]
+                ctrl[0] = step(t, dt, q[idrive_q], vd, (vd - drive_v_prev) / dt if n else 0.0)
+                add_qs(circuit.q_supply)
+                drive_v_prev = vd
+                if c_link > 0.0:
+                    # The damper acts only while the linkage pushes (MODEL.md §2);
+                    # a tendon's own damping would act in the dead band too.
+                    comp = q[ir] - q[is_] - dx
+                    push = comp > 0.0 and k_link * comp + c_link * (v[iv_r] - v[iv_s]) > 0.0
+                    if push != damper_on:
+                        tendon_damping[hd.linkage] = c_link if push else 0.0
+                        damper_on = push
+                mj_step(m, d)
+                n += 1
+                q_prev, v_prev = q, v
+                q = qpos.tolist()
+                v = qvel.tolist()
+                if t_engage is None and q[ir] - q[is_] > dx and not offload:
+                    t_engage = _engage_time(q_prev, v_prev, q, v, ir, is_, iv_r, iv_s, dx, t, dt)
+                if q[is_] >= L and not offload:
+                    rammed = True
+                    reason = "end position reached"
+                    break
+                if n % _CHECK_EVERY == 0:
+                    xs, vs, xr, vr = q[is_], v[iv_s], q[ir], v[iv_r]
+                    if xs > 1e-3:
+                        left_retainer = True
+                    if xr >= h - 1e-4:
+                        front_stop = True
+                    if left_retainer and xs <= 1e-5 and vs <= 0.0:
+                        reason = "fell back"
+                        break
+                    if front_stop and (vs <= 0.0 or offload):
+                        reason = "stroke stop"
+                        break
+                    if abs(vs) < _REST_SPEED and abs(vr) < _REST_SPEED and n * dt > _REST_TIME:
+                        if rest_since is None:
+                            rest_since = n * dt
+                        elif n * dt - rest_since >= _REST_TIME and (
+                                t_engage is not None or n * dt > 0.5):
+                            reason = "stalled"
+                            break
+                    else:
+                        rest_since = None
+            else:
+                if progress is not None:
+                    progress(n * dt, t_max)
+                continue
+            break
+        if progress is not None:
+            progress(n * dt, t_max)
+        if reason == "duration exceeded" and t_engage is None and not offload:
+            reason = "stalled"  # the drive never took up the clearance
+
+        t_end = n * dt
+        qarr = np.asarray(rec_q)
+        varr = np.asarray(rec_v)
+        t_ram = v_s_end = v_r_end = None
+        if rammed:
+            # The step that crossed L: locate the crossing inside it.
+            xs0, vs0 = rec_q[-1][is_], rec_v[-1][iv_s]
+            tau = _hermite_root(xs0, vs0, q[is_], v[iv_s], dt, L)
+            s = tau / dt
+            t_ram = (n - 1) * dt + tau
+            v_s_end = (1 - s) * vs0 + s * v[iv_s]
+            v_r_end = (1 - s) * rec_v[-1][iv_r] + s * v[iv_r]
+            t_end = t_ram
+        p1 = np.asarray(rec_p1)
+        p2 = np.asarray(rec_p2)
+        drive = circuit.drive(p1, p2) / i_r
+        x_r, x_s = qarr[:, ir], qarr[:, is_]
+        v_r, v_s = varr[:, iv_r], varr[:, iv_s]
+        comp = x_r - x_s - dx
+        f_link = np.where(comp > 0, np.maximum(k_link * comp + c_link * (v_r - v_s), 0.0), 0.0)
+        if offload:
+            f_link[:] = 0.0
+        series = {
+            "t": np.arange(len(p1)) * dt,
+            "x_rammer": x_r,
+            "v_rammer": v_r,
+            "x_shell": x_s,
+            "v_shell": v_s,
+            "p1": p1,
+            "p2": p2,
+            "force_ram": drive,
+            "force_link": f_link,
+            "q_supply": np.asarray(rec_qs),
+        }
+        if self.rotary:
+            series["phi"] = qarr[:, hd.rotor_qpos]
+            series["omega"] = varr[:, hd.rotor_dof]
+        return make_result(
+            cfg, "mujoco", series, rammed=rammed, t_ram=t_ram, v_shell_end=v_s_end,
+            v_rammer_end=v_r_end, t_engage=t_engage, reason=reason,
+            cavitation=circuit.cavitation, t_end=t_end,
+            extra={"qpos": qarr, "model": m, "f_max": self.limits.f_max})
+
+
+def _engage_time(q0, v0, q1, v1, ir, is_, iv_r, iv_s, dx, t, dt):
+    """When the compression x_r − x_s − δx crossed 0 within the last step."""
+    c0 = q0[ir] - q0[is_] - dx
+    c1 = q1[ir] - q1[is_] - dx
+    tau = _hermite_root(c0, v0[iv_r] - v0[iv_s], c1, v1[iv_r] - v1[iv_s], dt, 0.0)
+    return t + tau
+
+
+def run_trial(config: Config | None = None, engine: str = "mujoco", *, offload: bool = False,
+              progress: Callable[[float, float], None] | None = None) -> TrialResult:
+    """Run one ram.  ``engine`` is ``"mujoco"`` (the simulation) or ``"reference"``.
+
+    ``progress(t, t_max)`` is called now and then with the simulated time.
+    """
+    cfg = config if config is not None else load_config()
+    if engine == "mujoco":
+        return Simulation(cfg, offload=offload).run(progress)
+    if engine == "reference":
+        from .reference import run_reference
+
+        check_timestep(cfg)
+        return run_reference(cfg, offload=offload)
+    raise ValueError(f"engine must be 'mujoco' or 'reference', not {engine!r}")
