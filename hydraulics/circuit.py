@@ -36,6 +36,7 @@ class Circuit:
     source: PulsatingSource
 
     def __init__(self) -> None:
+        self.rates = self._fused_rates()
         self.reset()
 
     def reset(self, p1: float = 0.0, p2: float = 0.0) -> None:
@@ -48,7 +49,8 @@ class Circuit:
         self.cavitation = False
         self.cavitating = False
 
-    def rates(self, t, pos, vel, p1, p2):  # pragma: no cover - abstract
+    def _fused_rates(self):  # pragma: no cover - abstract
+        """Return ``rates(t, pos, vel, p1, p2) -> (dp1, dp2, q_supply, qa, qb)``."""
         raise NotImplementedError
 
     def drive(self, p1: float, p2: float) -> float:  # pragma: no cover - abstract
@@ -61,36 +63,48 @@ class Circuit:
     def step(self, t: float, dt: float, pos: float, vel: float, acc: float = 0.0) -> float:
         """Advance the pressures from t to t + dt; return the mean drive over the step."""
         rates = self.rates
-        floor1 = self.chamber1.floor
-        floor2 = self.chamber2.floor
+        pv1, pv2 = self.chamber1.p_vap, self.chamber2.p_vap
         h = 0.5 * dt
         p1, p2 = self.p1, self.p2
         pos_h = pos + vel * h + 0.5 * acc * h * h
         vel_h = vel + acc * h
-        pos_1 = pos + vel * dt + 0.5 * acc * dt * dt
-        vel_1 = vel + acc * dt
+        th = t + h
 
         a1, b1, qs, qa, qb = rates(t, pos, vel, p1, p2)
-        p1b, p2b = floor1(p1 + h * a1), floor2(p2 + h * b1)
-        a2, b2, _, _, _ = rates(t + h, pos_h, vel_h, p1b, p2b)
-        p1c, p2c = floor1(p1 + h * a2), floor2(p2 + h * b2)
-        a3, b3, _, _, _ = rates(t + h, pos_h, vel_h, p1c, p2c)
-        p1d, p2d = floor1(p1 + dt * a3), floor2(p2 + dt * b3)
-        a4, b4, _, _, _ = rates(t + dt, pos_1, vel_1, p1d, p2d)
+        p1b, p2b = p1 + h * a1, p2 + h * b1
+        if p1b < pv1:
+            p1b = pv1
+        if p2b < pv2:
+            p2b = pv2
+        a2, b2, _, _, _ = rates(th, pos_h, vel_h, p1b, p2b)
+        p1c, p2c = p1 + h * a2, p2 + h * b2
+        if p1c < pv1:
+            p1c = pv1
+        if p2c < pv2:
+            p2c = pv2
+        a3, b3, _, _, _ = rates(th, pos_h, vel_h, p1c, p2c)
+        p1d, p2d = p1 + dt * a3, p2 + dt * b3
+        if p1d < pv1:
+            p1d = pv1
+        if p2d < pv2:
+            p2d = pv2
+        a4, b4, _, _, _ = rates(t + dt, pos + vel * dt + 0.5 * acc * dt * dt, vel + acc * dt,
+                                p1d, p2d)
 
         n1 = p1 + dt * (a1 + 2.0 * (a2 + a3) + a4) / 6.0
         n2 = p2 + dt * (b1 + 2.0 * (b2 + b3) + b4) / 6.0
-        f1, f2 = floor1(n1), floor2(n2)
-        self.cavitating = (f1 != n1) or (f2 != n2) or p1 <= self.chamber1.p_vap \
-            or p2 <= self.chamber2.p_vap
-        if self.cavitating:
+        cav = False
+        if n1 <= pv1:
+            n1, cav = pv1, True
+        if n2 <= pv2:
+            n2, cav = pv2, True
+        self.cavitating = cav
+        if cav:
             self.cavitation = True
-        self.p1, self.p2 = f1, f2
+        self.p1, self.p2 = n1, n2
         self.q_supply, self.qa, self.qb = qs, qa, qb
         # Simpson's rule on the stage pressures: the drive is linear in p.
-        m1 = (p1 + 2.0 * (p1b + p1c) + f1) / 6.0
-        m2 = (p2 + 2.0 * (p2b + p2c) + f2) / 6.0
-        return self.drive(m1, m2)
+        return self.drive((p1 + 2.0 * (p1b + p1c) + n1) / 6.0, (p2 + 2.0 * (p2b + p2c) + n2) / 6.0)
 
 
 class LinearCircuit(Circuit):
@@ -130,14 +144,45 @@ class LinearCircuit(Circuit):
             p_cr=cfg["hydraulics.orifice_transition"], p_vap=cfg["hydraulics.vapour_pressure"],
             Z1=cfg["hydraulics.loss_Z1"], Z2=cfg["hydraulics.loss_Z2"])
 
-    def rates(self, t, x, v, p1, p2):
-        """(dp1/dt, dp2/dt, Q_G, Q_1, Q_2) — eqs. 10–14 with S2 in eq. 11."""
-        q_g = self.orifice1.flow(self.source.pressure(t) - p1)   # eq. 13 (source flow)
-        q_2 = self.orifice2.flow(p2 - p1)                        # eq. 14
-        q_1 = q_g + q_2                                          # eq. 12
-        dp1 = self.chamber1.rate(p1, q_1 - self.S1 * v, x)       # eq. 10
-        dp2 = self.chamber2.rate(p2, self.S2 * v - q_2, x)       # eq. 11
-        return dp1, dp2, q_g, q_1, q_2
+    def _fused_rates(self):
+        """The pressure equations as one closure over plain floats.
+
+        The same laws as the parts (Orifice.flow, PulsatingSource.pressure,
+        Chamber.rate; a test holds them equal), fused because this runs four
+        times a step and Python method calls would cost more than MuJoCo's step.
+        """
+        src, o1, o2, c1, c2 = self.source, self.orifice1, self.orifice2, self.chamber1, \
+            self.chamber2
+        p_mean, p_amp, w = src.p_mean, src.p_amp, 2.0 * math.pi * src.frequency
+        k1, k2 = 1.0 / math.sqrt(o1.R), 1.0 / math.sqrt(o2.R)
+        pcr2 = o1.p_cr * o1.p_cr
+        S1, S2 = self.S1, self.S2
+        C01, b1, C02, b2, h = c1.C0, c1.bLS, c2.C0, c2.bLS, c2.l0
+        Z1, Z2, pv1, pv2 = c1.Z, c2.Z, c1.p_vap, c2.p_vap
+        sqrt, sin = math.sqrt, math.sin
+
+        def rates(t, x, v, p1, p2):
+            """(dp1/dt, dp2/dt, Q_G, Q_1, Q_2) — eqs. 10–15 with S2 in eq. 11."""
+            d_g = p_mean + p_amp * sin(w * t) - p1                    # eq. 15
+            q_g = k1 * d_g / sqrt(sqrt(d_g * d_g + pcr2))             # eq. 13 (source flow)
+            d_2 = p2 - p1
+            q_2 = k2 * d_2 / sqrt(sqrt(d_2 * d_2 + pcr2))             # eq. 14
+            q_1 = q_g + q_2                                           # eq. 12
+            C1 = C01 + b1 * x
+            if C1 < C01:
+                C1 = C01
+            C2 = C02 + b2 * (h - x)
+            if C2 < C02:
+                C2 = C02
+            dp1 = (q_1 - S1 * v - Z1 * p1) / C1                      # eq. 10
+            dp2 = (S2 * v - q_2 - Z2 * p2) / C2                      # eq. 11
+            if p1 <= pv1 and dp1 < 0.0:
+                dp1 = 0.0
+            if p2 <= pv2 and dp2 < 0.0:
+                dp2 = 0.0
+            return dp1, dp2, q_g, q_1, q_2
+
+        return rates
 
     def drive(self, p1: float, p2: float) -> float:
         """F_RAM = p1 S1 − p2 S2 (eq. 9)."""
@@ -175,17 +220,34 @@ class RotaryCircuit(Circuit):
             tank_pressure=cfg["rotary.tank_pressure"],
             Z1=cfg["hydraulics.loss_Z1"], Z2=cfg["hydraulics.loss_Z2"])
 
-    def rates(self, t, phi, omega, p1, p2):
-        """(dp1/dt, dp2/dt, Q_1, Q_1, Q_2) — eqs. 25–28."""
-        g1, g2 = self.distributor.conductances(t)
+    def _fused_rates(self):
+        """The pressure equations as one closure (see LinearCircuit._fused_rates)."""
+        src, dist, c1, c2 = self.source, self.distributor, self.chamber1, self.chamber2
+        p_mean, p_amp, w = src.p_mean, src.p_amp, 2.0 * math.pi * src.frequency
         pcr2 = self.p_cr * self.p_cr
-        d1 = self.source.pressure(t) - p1
-        d2 = p2 - self.tank_pressure
-        q_1 = g1 * d1 / math.sqrt(math.sqrt(d1 * d1 + pcr2))     # eq. 27
-        q_2 = g2 * d2 / math.sqrt(math.sqrt(d2 * d2 + pcr2))     # eq. 28 (to the tank)
-        dp1 = self.chamber1.rate(p1, q_1 - self.Dm * omega, 0.0)  # eq. 25
-        dp2 = self.chamber2.rate(p2, self.Dm * omega - q_2, 0.0)  # eq. 26
-        return dp1, dp2, q_1, q_1, q_2
+        Dm, p_T = self.Dm, self.tank_pressure
+        C1, C2, Z1, Z2, pv1, pv2 = c1.C0, c2.C0, c1.Z, c2.Z, c1.p_vap, c2.p_vap
+        g1s, g2s, dg1, dg2 = dist._g1s, dist._g2s, dist._dg1, dist._dg2
+        t_open = dist.opening_time
+        sqrt, sin = math.sqrt, math.sin
+
+        def rates(t, phi, omega, p1, p2):
+            """(dp1/dt, dp2/dt, Q_1, Q_1, Q_2) — eqs. 25–28."""
+            # the distributor: conductance 1/√R linear in time over the opening
+            s = 1.0 if t >= t_open else (t / t_open if t > 0.0 else 0.0)
+            d1 = p_mean + p_amp * sin(w * t) - p1                     # eq. 15
+            q_1 = (g1s + dg1 * s) * d1 / sqrt(sqrt(d1 * d1 + pcr2))    # eq. 27
+            d2 = p2 - p_T
+            q_2 = (g2s + dg2 * s) * d2 / sqrt(sqrt(d2 * d2 + pcr2))    # eq. 28 (to the tank)
+            dp1 = (q_1 - Dm * omega - Z1 * p1) / C1                  # eq. 25
+            dp2 = (Dm * omega - q_2 - Z2 * p2) / C2                  # eq. 26
+            if p1 <= pv1 and dp1 < 0.0:
+                dp1 = 0.0
+            if p2 <= pv2 and dp2 < 0.0:
+                dp2 = 0.0
+            return dp1, dp2, q_1, q_1, q_2
+
+        return rates
 
     def drive(self, p1: float, p2: float) -> float:
         """M_T = (V_G / 2π)(p1 − p2) (eq. 23)."""

@@ -187,6 +187,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"rammer-mj {args.command}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # `rammer-mj trial | head`: the reader left, not an error
+        sys.stderr.close()
+        return 0
 
 
 if __name__ == "__main__":  # pragma: no cover

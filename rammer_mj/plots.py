@@ -25,7 +25,8 @@ def _title(r: TrialResult) -> str:
     return f"{s['motor']} motor, elevation {j:g}°: {end}"
 
 
-def _panels(axes, r: TrialResult, label: str = "", style: str = "-") -> None:
+def _panels(axes, r: TrialResult, label: str = "", style: str = "-",
+            annotate: bool = True) -> None:
     t = r["t"]
     ax_v, ax_p = axes
     suffix = f" ({label})" if label else ""
@@ -41,6 +42,7 @@ def _panels(axes, r: TrialResult, label: str = "", style: str = "-") -> None:
             ax.axvline(s["t_ram"], color="k", lw=1.0, ls="--")
     if s["rammed"]:
         ax_v.plot([s["t_ram"]], [s["v_shell_end"]], "o", color="tab:green", ms=5)
+    if s["rammed"] and annotate:
         ax_v.annotate(f"end position\n{s['t_ram']:.3f} s, {s['v_shell_end']:.2f} m/s",
                       (s["t_ram"], s["v_shell_end"]), textcoords="offset points",
                       xytext=(-8, -34), ha="right", fontsize=8)
@@ -56,7 +58,6 @@ def _decorate(ax_v, ax_p) -> None:
     for ax in (ax_v, ax_p):
         ax.grid(True, lw=0.4, alpha=0.6)
         ax.legend(loc="upper right", fontsize=8, framealpha=0.9)
-        ax.set_xlim(left=0)
 
 
 def _png(fig) -> bytes:
@@ -71,20 +72,35 @@ def plot_ram(r: TrialResult) -> bytes:
     fig, axes = plt.subplots(2, 1, figsize=(9, 6.5), sharex=True, constrained_layout=True)
     _panels(axes, r)
     _decorate(*axes)
+    axes[1].set_xlim(0, r["t"][-1] * 1.02)
     axes[0].set_title(_title(r), fontsize=10)
     axes[1].annotate("dotted: clearance taken up; dashed: end position", (0.01, 0.02),
                      xycoords="axes fraction", fontsize=7, color="0.4")
     return _png(fig)
 
 
-def plot_compare(results: Sequence[TrialResult], titles: Sequence[str] | None = None) -> bytes:
-    """Both motors side by side: velocities on top, pressures below (Figs. 5–8)."""
-    n = len(results)
-    fig, axes = plt.subplots(2, n, figsize=(6.2 * n, 6.5), sharex="col", sharey="row",
+_STYLES = ("-", "--", ":", "-.")
+
+
+def plot_compare(columns: Sequence[Sequence[TrialResult]]) -> bytes:
+    """One column per motor (velocities above, pressures below, Figs. 5–8);
+    several elevations in a column are told apart by line style."""
+    n = len(columns)
+    fig, axes = plt.subplots(2, n, figsize=(6.2 * n, 6.8), sharex=True, sharey="row",
                              constrained_layout=True, squeeze=False)
-    for k, r in enumerate(results):
+    for k, results in enumerate(columns):
         col = axes[:, k]
-        _panels(col, r)
+        many = len(results) > 1
+        for q, r in enumerate(results):
+            j = r.summary["config"]["mechanics"]["elevation_deg"]
+            _panels(col, r, label=f"{j:g}°" if many else "", style=_STYLES[q % len(_STYLES)],
+                    annotate=not many)
         _decorate(*col)
-        col[0].set_title(titles[k] if titles else _title(r), fontsize=10)
+        r0 = results[0]
+        if many:
+            col[0].set_title(f"{r0.summary['motor']} motor", fontsize=10)
+        else:
+            col[0].set_title(_title(r0), fontsize=10)
+    t_end = max(r["t"][-1] for results in columns for r in results)
+    axes[1, 0].set_xlim(0, t_end * 1.02)
     return _png(fig)

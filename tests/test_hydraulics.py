@@ -170,3 +170,25 @@ def test_pressures_never_go_below_the_vapour_floor():
     assert c.cavitation
     assert lowest >= cfg["hydraulics.vapour_pressure"]
     assert c.p1 == cfg["hydraulics.vapour_pressure"]
+
+
+def test_fused_circuit_equations_are_the_parts_composed():
+    """The circuits' fast closures compute exactly what the parts say (eqs. 10–15, 25–28)."""
+    rng = np.random.default_rng(7)
+    lin = LinearCircuit.from_config(load_config())
+    rot = RotaryCircuit.from_config(load_config(overrides={"motor": "rotary"}))
+    for _ in range(200):
+        t, x, v = rng.uniform(0, 1), rng.uniform(0, 1.747), rng.uniform(-1, 3)
+        p1, p2 = rng.uniform(-1e5, 4e6, 2)
+        q_g = lin.orifice1.flow(lin.source.pressure(t) - p1)
+        q_2 = lin.orifice2.flow(p2 - p1)
+        expect = (lin.chamber1.rate(p1, q_g + q_2 - lin.S1 * v, x),
+                  lin.chamber2.rate(p2, lin.S2 * v - q_2, x), q_g, q_g + q_2, q_2)
+        assert lin.rates(t, x, v, p1, p2) == pytest.approx(expect, rel=1e-12, abs=1e-30)
+        w = v / 0.022
+        R1, R2 = rot.distributor.resistances(t * 0.08)
+        q1 = Orifice(R1, P_CR).flow(rot.source.pressure(t * 0.08) - p1)
+        q2 = Orifice(R2, P_CR).flow(p2 - rot.tank_pressure)
+        expect = (rot.chamber1.rate(p1, q1 - rot.Dm * w, 0.0),
+                  rot.chamber2.rate(p2, rot.Dm * w - q2, 0.0), q1, q1, q2)
+        assert rot.rates(t * 0.08, 0.0, w, p1, p2) == pytest.approx(expect, rel=1e-9, abs=1e-30)

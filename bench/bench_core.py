@@ -1,0 +1,69 @@
+"""Speed of a ram: bare mj_step, the coupled trial, the reference solver — one process.
+
+    python bench/bench_core.py [--repeat 3] [--motor linear rotary]
+
+Prints, per motor, the seconds of (a) bare ``mj_step`` of the compiled model
+with a constant control, for as many steps as the ram takes, (b) the coupled
+MuJoCo trial (hydraulics every step, recording, events), (c) the reference
+(Radau, rtol 1e-9); and the ratios b/a (target ≤ 1.5) and b/c.  Best of
+``--repeat`` runs each, so a busy machine inflates nothing.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import mujoco
+
+from rammer_mj import build_model, load_config, run_trial
+
+
+def best(fn, repeat):
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return min(times), out
+
+
+def bench(motor: str, repeat: int) -> None:
+    cfg = load_config(overrides={"motor": motor})
+    result = run_trial(cfg)
+    steps = result.summary["steps"]
+    model = build_model(cfg)
+    data = mujoco.MjData(model)
+
+    def bare():
+        mujoco.mj_resetData(model, data)
+        data.ctrl[0] = 3000.0 if motor == "linear" else 3.0
+        step = mujoco.mj_step
+        for _ in range(steps):
+            step(model, data)
+
+    t_a, _ = best(bare, repeat)
+    t_b, _ = best(lambda: run_trial(cfg), repeat)
+    t_c, _ = best(lambda: run_trial(cfg, engine="reference"), max(1, repeat // 2))
+    print(f"{motor:7s} steps {steps:6d} (dt {cfg['solver.timestep']:g} s, "
+          f"{model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4 and 'RK4' or 'other'})")
+    print(f"  (a) bare mj_step      {t_a:8.4f} s  {t_a / steps * 1e6:6.2f} µs/step")
+    print(f"  (b) coupled trial     {t_b:8.4f} s  {t_b / steps * 1e6:6.2f} µs/step")
+    print(f"  (c) reference Radau   {t_c:8.4f} s")
+    print(f"  b/a = {t_b / t_a:.3f}   (target ≤ 1.5)")
+    print(f"  b/c = {t_b / t_c:.4f}  (the reference is {t_c / t_b:.0f}× slower)")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--motor", nargs="+", default=["linear", "rotary"],
+                    choices=["linear", "rotary"])
+    args = ap.parse_args()
+    print(f"mujoco {mujoco.__version__}")
+    for motor in args.motor:
+        bench(motor, args.repeat)
+
+
+if __name__ == "__main__":
+    main()
