@@ -116,7 +116,7 @@ class Simulation:
         damper_on = False
         reason = "duration exceeded"
         rammed = False
-        left_retainer = False
+        fall_line = -math.inf  # x_s at which the shell counts as fallen back
         front_stop = False
         rest_since = None
         n = 0
@@ -149,20 +149,23 @@ class Simulation:
                 v = qvel.tolist()
                 if t_engage is None and q[ir] - q[is_] > dx and not offload:
                     t_engage = _engage_time(q_prev, v_prev, q, v, ir, is_, iv_r, iv_s, dx, t, dt)
-                if q[is_] >= L and not offload:
+                xs = q[is_]
+                if xs >= L and not offload:
                     rammed = True
                     reason = "end position reached"
                     break
+                if xs <= fall_line:
+                    # back on the retainer after having left it; checked every step
+                    # because the soft retainer holds it there only briefly
+                    reason = "fell back"
+                    break
                 if n % _CHECK_EVERY == 0:
-                    xs, vs, xr, vr = q[is_], v[iv_s], q[ir], v[iv_r]
+                    vs, xr, vr = v[iv_s], q[ir], v[iv_r]
                     if xs > 1e-3:
-                        left_retainer = True
+                        fall_line = 1e-5
                     if xr >= h - 1e-4:
                         front_stop = True
-                    if left_retainer and xs <= 1e-5 and vs <= 0.0:
-                        reason = "fell back"
-                        break
-                    if front_stop and (vs <= 0.0 or offload):
+                    if front_stop and (vs < _REST_SPEED or offload):
                         reason = "stroke stop"
                         break
                     if abs(vs) < _REST_SPEED and abs(vr) < _REST_SPEED and n * dt > _REST_TIME:

@@ -1,0 +1,113 @@
+"""The MuJoCo trial against the independent reference (Radau with exact mode switches).
+
+Bounds (issues 2 and 3), over the whole ram: max |Δv_shell| ≤ 1 % and max
+|Δv_rammer| ≤ 2 % of the peak shell velocity, max |Δp| ≤ 2 % of the peak
+pressure, t_ram within 2 ms, v_shell_end within 1 %.
+"""
+
+import numpy as np
+import pytest
+
+from rammer_mj import load_config, run_trial
+
+CASES = {
+    "linear-default": {},
+    "linear-60deg": {"mechanics.elevation_deg": 60.0},
+    "linear-soft-rough": {"mechanics.linkage_stiffness": 5e4, "mechanics.tray_friction": 0.25},
+    "linear-damped-no-weight-30deg": {"mechanics.linkage_damping": 500.0,
+                                      "mechanics.rammer_weight": False,
+                                      "mechanics.elevation_deg": 30.0},
+    "linear-stiff-70deg": {"mechanics.linkage_stiffness": 1e6, "mechanics.elevation_deg": 70.0},
+    "rotary-default": {"motor": "rotary"},
+    "rotary-60deg": {"motor": "rotary", "mechanics.elevation_deg": 60.0},
+    "rotary-soft": {"motor": "rotary", "mechanics.linkage_stiffness": 5e4},
+    "rotary-damped-no-weight-30deg": {"motor": "rotary", "mechanics.linkage_damping": 500.0,
+                                      "mechanics.rammer_weight": False,
+                                      "mechanics.elevation_deg": 30.0},
+}
+
+
+def _errors(a, b):
+    n = min(len(a["t"]), len(b["t"]))
+    assert abs(len(a["t"]) - len(b["t"])) <= 1
+    assert np.allclose(a["t"][:n], b["t"][:n])
+    v_pk = np.abs(b["v_shell"]).max()
+    p_pk = max(b["p1"].max(), b["p2"].max())
+    return {
+        "v_shell": np.abs(a["v_shell"][:n] - b["v_shell"][:n]).max() / v_pk,
+        "v_rammer": np.abs(a["v_rammer"][:n] - b["v_rammer"][:n]).max() / v_pk,
+        "p": max(np.abs(a["p1"][:n] - b["p1"][:n]).max(),
+                 np.abs(a["p2"][:n] - b["p2"][:n]).max()) / p_pk,
+        "t_ram": abs(a.summary["t_ram"] - b.summary["t_ram"]),
+        "v_end": abs(a.summary["v_shell_end"] / b.summary["v_shell_end"] - 1),
+    }
+
+
+@pytest.fixture(scope="module")
+def pairs():
+    out = {}
+    for name, over in CASES.items():
+        cfg = load_config(overrides=over)
+        out[name] = (run_trial(cfg), run_trial(cfg, engine="reference"))
+    return out
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_mujoco_matches_the_reference(pairs, name):
+    a, b = pairs[name]
+    assert a.rammed and b.rammed
+    assert a.summary["verdict"] == b.summary["verdict"]
+    e = _errors(a, b)
+    assert e["v_shell"] <= 0.01, e
+    assert e["v_rammer"] <= 0.02, e
+    assert e["p"] <= 0.02, e
+    assert e["t_ram"] <= 2e-3, e
+    assert e["v_end"] <= 0.01, e
+    assert a.summary["t_engage"] == pytest.approx(b.summary["t_engage"], abs=2e-4)
+
+
+def _openings(r):
+    """How often the linkage lets go after pushing: the rammer bouncing off the shell."""
+    pushing = r["force_link"] > 0
+    return int(np.sum(pushing[:-1] & ~pushing[1:]))
+
+
+def test_the_cases_cover_the_hard_modes(pairs):
+    """The comparison is only as good as what the cases exercise."""
+    assert _openings(pairs["rotary-soft"][1]) >= 3          # bounces several times
+    assert _openings(pairs["linear-default"][1]) >= 1       # the flick
+    ref_events = " ".join(d for _, d in pairs["linear-60deg"][1].extra["events"])
+    assert ref_events  # the reference logs its mode switches
+    for name in ("linear-60deg", "rotary-60deg"):
+        assert pairs[name][1].config["mechanics.elevation_deg"] == 60.0
+
+
+@pytest.mark.parametrize("motor", ["linear", "rotary"])
+def test_halving_the_step_changes_the_result_less_than_the_error_bound(motor):
+    base = load_config(overrides={"motor": motor})
+    half = base.replace({"solver.timestep": base["solver.timestep"] / 2})
+    a, b = run_trial(base), run_trial(half)
+    assert abs(a.summary["v_shell_end"] / b.summary["v_shell_end"] - 1) < 0.01
+    assert abs(a.summary["t_ram"] - b.summary["t_ram"]) < 2e-3
+
+
+NOT_RAMMED = {
+    "fell-back": ({"motor": "rotary", "mechanics.elevation_deg": 75.0,
+                   "source.pressure_mean": 1.5e6, "source.pressure_amplitude": 1.5e6,
+                   "source.pulsation_frequency": 1.0}, "fell back"),
+    "stroke-stop-75deg": ({"mechanics.linkage_stiffness": 200.0,
+                           "mechanics.elevation_deg": 75.0}, "stroke stop"),
+    "stroke-stop-rough": ({"mechanics.linkage_stiffness": 300.0, "mechanics.elevation_deg": 60.0,
+                           "mechanics.tray_friction": 0.5}, "stroke stop"),
+}
+
+
+@pytest.mark.parametrize("name", list(NOT_RAMMED))
+def test_both_engines_agree_why_a_ram_fails(name):
+    over, reason = NOT_RAMMED[name]
+    cfg = load_config(overrides=over)
+    a, b = run_trial(cfg), run_trial(cfg, engine="reference")
+    assert not a.rammed and not b.rammed
+    assert a.summary["reason"] == b.summary["reason"] == reason
+    assert a.summary["verdict"] == "not rammed"
+    assert a.summary["t_end"] == pytest.approx(b.summary["t_end"], abs=5e-3)
