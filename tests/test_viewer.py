@@ -1,0 +1,441 @@
+"""The viewer without a browser: scene conversion, poses, GUI logic, plots, the `view` command."""
+
+from __future__ import annotations
+
+import contextlib
+import html
+import io
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+from pathlib import Path
+from types import SimpleNamespace
+
+import mujoco
+import numpy as np
+import pytest
+
+import rammer_mj
+from rammer_mj import ConfigError
+
+viser = pytest.importorskip("viser")
+
+from viewer import plots as vplots  # noqa: E402
+from viewer import scene as vscene  # noqa: E402
+from viewer.app import ViewerApp  # noqa: E402
+from viewer.cli import free_port  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+@contextlib.contextmanager
+def _server():
+    with contextlib.redirect_stdout(io.StringIO()):
+        s = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    try:
+        yield s
+    finally:
+        with contextlib.redirect_stdout(io.StringIO()):
+            s.stop()
+
+
+@pytest.fixture(scope="module")
+def server():
+    with _server() as s:
+        yield s
+
+
+@pytest.fixture(scope="module")
+def app():
+    """One app (no playback thread: frames only when a test asks), with one default ram."""
+    with _server() as s:
+        a = ViewerApp(rammer_mj.load_config(), server=s, start_loop=False)
+        assert a.request_ram() is not None
+        assert a.wait_idle(60)
+        yield a
+        a._stop.set()
+
+
+def _kinematics(model, qpos):
+    d = mujoco.MjData(model)
+    d.qpos[:] = qpos
+    mujoco.mj_kinematics(model, d)
+    return d
+
+
+# ------------------------------------------------------------------ scene
+
+
+@pytest.mark.parametrize("motor", ["linear", "rotary"])
+def test_scene_has_a_node_for_every_visible_geom(server, motor):
+    model = rammer_mj.build_model(rammer_mj.load_config(overrides={"motor": motor}))
+    scene = vscene.DeviceScene(server, model, root=f"/test_{motor}")
+    visible = vscene.visible_geoms(model)
+    assert visible == list(range(model.ngeom))          # every geom of the rammer is visible
+    assert sorted(scene.geom_nodes) == visible
+    for g in visible:
+        name = model.geom(g).name
+        body = model.body(model.geom_bodyid[g]).name
+        assert scene.geom_paths[name] == f"/test_{motor}/{body}/{name}"
+        assert scene.geom_nodes[g].name == scene.geom_paths[name]
+    names = set(scene.geom_paths)
+    device = {"tray", "breech_ring", "chamber", "barrel", "rammer_head", "piston_rod",
+              "shell_body", "driving_band", "shell_nose", "floor"}
+    assert device <= names
+    if motor == "linear":
+        assert {"cylinder_barrel", "piston"} <= names and "pinion" not in names
+    else:
+        assert {"pinion", "rack", "motor_housing"} <= names and "cylinder_barrel" not in names
+    # Transparent geoms keep their alpha; the box keeps MuJoCo's full size.
+    breech = scene.geom_nodes[model.geom("breech_ring").id]
+    assert breech.opacity == pytest.approx(model.geom_rgba[model.geom("breech_ring").id][3])
+    assert np.allclose(breech.dimensions, 2 * model.geom_size[model.geom("breech_ring").id])
+
+
+_OTHER_TYPES = """
+<mujoco>
+  <asset>
+    <mesh name="tet" vertex="0 0 0  1 0 0  0 1 0  0 0 1"/>
+    <hfield name="hf" nrow="3" ncol="4" size="1 1 0.2 0.1"/>
+    <material name="red" rgba="1 0 0 1"/>
+  </asset>
+  <worldbody>
+    <geom name="ground" type="plane" size="0 0 1"/>
+    <geom name="terrain" type="hfield" hfield="hf" pos="5 0 0"/>
+    <body name="b" pos="0 0 1">
+      <freejoint/>
+      <geom name="cap" type="capsule" size="0.1 0.3"/>
+      <geom name="ball" type="sphere" size="0.2" pos="1 0 0" material="red"/>
+      <geom name="egg" type="ellipsoid" size="0.1 0.2 0.3" pos="2 0 0"/>
+      <geom name="tetra" type="mesh" mesh="tet" pos="3 0 0"/>
+      <geom name="hidden_group" type="box" size="0.1 0.1 0.1" group="3"/>
+      <geom name="hidden_alpha" type="box" size="0.1 0.1 0.1" rgba="1 1 1 0"/>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+
+
+def test_scene_converts_every_drawable_geom_type(server):
+    model = mujoco.MjModel.from_xml_string(_OTHER_TYPES)
+    scene = vscene.DeviceScene(server, model, root="/test_types")
+    names = set(scene.geom_paths)
+    assert names == {"ground", "terrain", "cap", "ball", "egg", "tetra"}
+    cap = scene.geom_nodes[model.geom("cap").id]
+    ext = np.abs(np.asarray(cap.vertices)).max(axis=0)
+    assert np.allclose(ext, [0.1, 0.1, 0.4], atol=1e-6)            # r, r, half-length + r
+    ball = scene.geom_nodes[model.geom("ball").id]
+    assert tuple(ball.color) == (255, 0, 0)                          # material colour wins
+    egg = scene.geom_nodes[model.geom("egg").id]
+    assert tuple(egg.scale) == pytest.approx((0.1, 0.2, 0.3))
+    tetra = scene.geom_nodes[model.geom("tetra").id]
+    assert np.asarray(tetra.faces).shape == (4, 3)
+
+
+def test_camera_frames_the_whole_device():
+    model = rammer_mj.build_model()
+    pos, look = vscene.camera_framing(model, panel_fraction=0.0)
+    lo, hi = vscene.device_bounds(model)
+    # Every corner of the device's box lies inside the view cone (45° vertical fov).
+    fwd = (look - pos) / np.linalg.norm(look - pos)
+    for corner in np.array(np.meshgrid(*zip(lo, hi, strict=True))).T.reshape(-1, 3):
+        v = corner - pos
+        assert np.degrees(np.arccos(v @ fwd / np.linalg.norm(v))) < 45.0
+    assert pos[1] < lo[1]                     # from the side of the device, not inside it
+
+
+# ------------------------------------------------------------------ poses
+
+
+def test_poses_at_a_playback_time_equal_the_simulation(app):
+    run = app.current
+    model = run.model
+    n = len(run.t)
+    assert run.qpos.shape == (n, model.nq)
+    moving = {model.body(b).name for b in vscene.moving_bodies(model)}
+    assert {"rammer", "shell"} <= moving and "cradle" not in moving
+    for k in (0, n // 3, (2 * n) // 3, n - 1):
+        app.seek(float(run.t[k]))
+        d = _kinematics(model, run.qpos[k])
+        for b in range(model.nbody):
+            pos, quat = app.scene.body_pose(b)
+            assert np.array_equal(pos, d.xpos[b]), model.body(b).name
+            assert np.array_equal(quat, d.xquat[b]), model.body(b).name
+        for g in app.scene.geom_nodes:
+            gpos, gmat = app.scene.geom_world_pose(g)
+            assert np.allclose(gpos, d.geom_xpos[g], atol=1e-12)
+            assert np.allclose(gmat, d.geom_xmat[g].reshape(3, 3), atol=1e-12)
+    # The shell really moved, by the simulation's x_shell.
+    app.seek(float(run.t[n - 1]))
+    x_end = run.result.series["x_shell"][n - 1]
+    app.seek(0.0)
+    x0 = app.scene.body_pose("shell")[0]
+    app.seek(float(run.t[n - 1]))
+    x1 = app.scene.body_pose("shell")[0]
+    assert np.linalg.norm(x1 - x0) == pytest.approx(x_end, abs=1e-12)
+    # Between two steps the frame is the nearest recorded step.
+    app.seek(float(run.t[100]) + 0.4 * run.dt)
+    assert np.array_equal(app.scene.body_pose("shell")[0],
+                          _kinematics(model, run.qpos[100]).xpos[model.body("shell").id])
+
+
+def test_playback_clock_advances_and_stops_at_the_end(app):
+    run = app.current
+    app.set_speed(1.0)
+    assert app.speed == 1.0
+    app.restart()
+    assert app.playing
+    app._last_tick = time.perf_counter() - 0.3          # 0.3 s of wall time at 1×
+    frames = app.stats.frames
+    app._tick()
+    assert app.t == pytest.approx(0.3, abs=0.05)
+    assert app.stats.frames == frames + 1
+    app._last_tick = time.perf_counter() - 10.0
+    app._tick()
+    assert app.t == run.t_end and not app.playing
+    assert app.play_button.label == "Play"
+    app.toggle_play()                                     # at the end: plays from the start
+    assert app.playing and app.t == 0.0
+    app.toggle_play()
+    assert not app.playing
+    app.set_speed(0.25)
+
+
+def test_elevation_moves_the_cradle_without_rebuilding(server):
+    cfg = rammer_mj.load_config()
+    scene = vscene.DeviceScene(server, rammer_mj.build_model(cfg), root="/test_elev")
+    builds = scene.builds
+    m60 = rammer_mj.build_model(cfg.replace({"mechanics.elevation_deg": 60.0}))
+    assert scene.show(m60) is False and scene.builds == builds
+    d = _kinematics(m60, m60.qpos0)
+    pos, quat = scene.body_pose("cradle")
+    assert np.allclose(quat, d.xquat[m60.body("cradle").id])
+    tray = d.xmat[m60.body("loading_tray").id].reshape(3, 3)[:, 0]
+    assert np.degrees(np.arcsin(tray[2])) == pytest.approx(60.0)
+    m_cl = rammer_mj.build_model(cfg.replace({"mechanics.clearance": 0.05}))
+    assert scene.show(m_cl) is True and scene.builds == builds + 1
+
+
+# ------------------------------------------------------------------ readouts, inputs
+
+
+def test_readout_has_the_summary_in_peoples_units(app):
+    s = app.current.summary
+    text = app.readout.content
+    assert f'data-verdict="{s["verdict"]}"' in text
+    assert f"{s['t_ram']:.3f} s" in text
+    assert f"{s['v_shell_end']:.3f} m/s" in text
+    assert f"{s['q_supply_mean'] * 1e3:.3f} L/s" in text
+    assert s["verdict"] in ("within", "below", "above", "not rammed")
+    assert "Cavitation" in text
+    assert not app.busy and app.ram_button.disabled is False and app.progress.visible is False
+    assert app.current.t_end <= app.scrubber.max < app.current.t_end + 1e-3
+
+
+@pytest.mark.parametrize(("name", "value", "override"), [
+    ("clearance", 600.0, {"mechanics.clearance": 0.6}),
+    ("elevation", 80.0, {"mechanics.elevation_deg": 80.0}),
+    ("pressure", 0.1, {"source.pressure_mean": 1e5}),
+])
+def test_bad_input_shows_the_cli_message_and_keeps_serving(app, name, value, override):
+    with pytest.raises(ConfigError) as err:
+        rammer_mj.load_config(overrides=override)
+    expected = str(err.value)
+    old = app.inputs[name].value
+    runs = app.stats.rams
+    try:
+        assert app.set_input(name, value) is None
+        assert app.error == expected
+        assert html.escape(expected) in app.status.content
+        assert app.request_ram() is None                   # Ram refuses with the same line
+        assert app.error == expected and app.stats.rams == runs
+    finally:
+        assert app.set_input(name, old) is not None
+    assert app.error is None
+
+
+def test_unstable_time_step_shows_the_cli_message(app):
+    cfg = rammer_mj.load_config(overrides={"solver.timestep": 1e-3})
+    with pytest.raises(ConfigError) as err:
+        rammer_mj.check_timestep(cfg)
+    old = app.inputs["timestep"].value
+    try:
+        assert app.set_input("timestep", 1.0) is None       # ms
+        assert app.error == str(err.value)
+    finally:
+        app.set_input("timestep", old)
+
+
+def test_inputs_are_in_peoples_units(app):
+    cfg = app.config_from_gui()
+    assert cfg == rammer_mj.load_config()
+    assert app.inputs["stiffness"].value == 200.0           # kN/m
+    assert app.inputs["clearance"].value == 20.0            # mm
+    assert app.inputs["pressure"].value == 3.9              # MPa
+    assert app.inputs["timestep"].value == 0.1              # ms
+
+
+def test_second_ram_keeps_the_previous_run_and_clear_removes_it(app):
+    first = app.current
+    app.set_input("elevation", 60.0)
+    worker = app.request_ram()
+    assert worker is not None
+    assert app.busy and app.ram_button.disabled and app.progress.visible   # busy state shown
+    assert app.request_ram() is None                     # one ram at a time
+    assert app.wait_idle(60)
+    try:
+        assert app.previous is first and app.current is not first
+        assert "60°" in app.current.label and "0°" in app.previous.label
+        assert app.current.summary["t_ram"] != first.summary["t_ram"]
+        data = app.plotset.data("velocity", 0.2)
+        assert np.isfinite(data[1]).any() and np.isfinite(data[3]).any()   # both runs drawn
+        assert "previous" in app.readout.content
+        assert app.clear_button.disabled is False
+        app.clear_previous()
+        assert app.previous is None and app.clear_button.disabled
+        data = app.plotset.data("velocity", 0.2)
+        assert np.isnan(data[3]).all() and np.isnan(data[4]).all()
+        assert "previous" not in app.readout.content
+    finally:
+        app.set_input("elevation", 0.0)
+
+
+def test_a_ram_that_fails_says_not_rammed(app):
+    try:
+        app.set_input("pressure", 0.3)                        # MPa: too weak to ram
+        assert app.request_ram() is not None and app.wait_idle(60)
+        s = app.current.summary
+        assert s["verdict"] == "not rammed" and not s["rammed"]
+        assert 'data-verdict="not rammed"' in app.readout.content
+        assert s["reason"] in app.readout.content
+        assert 'data-kind="warn"' in app.status.content and app.error is None
+        assert app.current.t_end == pytest.approx(s["t_end"])
+        data = app.plotset.data("velocity", 1.0)
+        assert np.isnan(data[6]).all()                          # no end-position marker
+    finally:
+        app.set_input("pressure", 3.9)
+
+
+# ------------------------------------------------------------------ plot data
+
+
+def _fake_run(t_end, label, v=1.0, p=2e6):
+    t = np.arange(0.0, t_end, 1e-3)
+    series = {"t": t, "v_shell": np.full_like(t, v), "v_rammer": np.full_like(t, v / 2),
+              "p1": np.full_like(t, p), "p2": np.full_like(t, 2 * p)}
+    summary = {"rammed": True, "t_ram": t_end, "t_end": t_end, "v_shell_end": v,
+               "v_rammer_end": v / 2}
+    return vplots.RunCurves.from_result(SimpleNamespace(series=series, summary=summary), label)
+
+
+def test_plot_data_markers_gaps_and_units():
+    cur, prev = _fake_run(0.9, "0°"), _fake_run(1.2, "60°", v=2.0)
+    ps = vplots.PlotSet(cur, prev)
+    x, shell, rammer, shell_p, rammer_p, now, end = ps.data("velocity", 0.5)
+    assert np.all(np.diff(x) >= 0)                                      # sorted for uPlot
+    assert x[-1] == pytest.approx(1.2)
+    assert np.isnan(shell[x > 0.9 + 1e-9]).all() and np.isfinite(shell[x <= 0.9]).all()
+    assert np.isfinite(shell_p).all()                                   # the longer run
+    assert np.allclose(shell_p, 2.0) and np.allclose(rammer[x <= 0.9], 0.5)
+    lo, hi = ps.ranges["velocity"]
+    assert lo < 0.0 < 2.0 < hi
+    assert np.count_nonzero(np.isfinite(now)) == 2
+    assert set(x[np.isfinite(now)]) == {0.5} and sorted(now[np.isfinite(now)]) == [lo, hi]
+    assert np.allclose(x[np.isfinite(end)], 0.9)
+    _x, p1, p2, *_ = ps.data("pressure", 0.5)
+    assert np.nanmax(p1) == pytest.approx(2.0) and np.nanmax(p2) == pytest.approx(4.0)  # MPa
+    assert all(len(a) == len(x) for a in ps.data("pressure", 0.0))
+    series = ps.series("velocity")
+    assert len(series) == 7 and ps.scales("velocity")["x"]["time"] is False
+    assert "60°" in ps.title("velocity") and "0°" in ps.title("velocity")
+
+
+# ------------------------------------------------------------------ the command
+
+
+def test_view_subcommand_is_registered_with_loopback_defaults():
+    from rammer_mj.cli import build_parser
+
+    args = build_parser().parse_args(["view"])
+    assert (args.host, args.port) == ("127.0.0.1", 8080)
+    args = build_parser().parse_args(["view", "--port", "9000", "--set",
+                                      "mechanics.elevation_deg=30"])
+    assert args.port == 9000 and args.overrides == ["mechanics.elevation_deg=30"]
+
+
+def _env():
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
+    return env
+
+
+def test_the_cli_does_not_import_viser_for_other_commands():
+    code = ("import sys, rammer_mj.cli as c; c.build_parser(); "
+            "print('viser' in sys.modules, 'viewer.app' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         env=_env(), cwd=ROOT, timeout=60)
+    assert out.stdout.split() == ["False", "False"], out.stderr
+
+
+def test_view_refuses_a_bad_config_with_one_line():
+    out = subprocess.run([sys.executable, "-m", "rammer_mj.cli", "view", "--set",
+                          "mechanics.elevation_deg=99"], capture_output=True, text=True,
+                         env=_env(), cwd=ROOT, timeout=60)
+    assert out.returncode == 2
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and "mechanics.elevation_deg" in lines[0], out.stderr
+
+
+def test_free_port_finds_the_next_port_and_names_bad_hosts():
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        got = free_port("127.0.0.1", port)
+        assert got != port and port < got <= port + 50
+    with pytest.raises(ConfigError, match="--port"):
+        free_port("127.0.0.1", 70000)
+    with pytest.raises(ConfigError, match="host"):
+        free_port("no-such-host.invalid", 8080)
+    with pytest.raises(ConfigError, match="cannot listen"):
+        free_port("192.0.2.1", 8080)                     # TEST-NET-1: not this machine's
+
+
+def test_view_serves_says_a_busy_port_and_stops_cleanly_on_ctrl_c():
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        proc = subprocess.Popen([sys.executable, "-m", "rammer_mj.cli", "view", "--port",
+                                 str(port)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                text=True, env=_env(), cwd=ROOT)
+        try:
+            lines = []
+            deadline = time.monotonic() + 60
+            while time.monotonic() < deadline:
+                line = proc.stdout.readline()
+                if not line:
+                    break
+                lines.append(line)
+                if "serving on" in line:
+                    break
+            text = "".join(lines)
+            assert f"port {port} is busy" in text, text
+            served = int(text.split("serving on http://127.0.0.1:")[1].split("/")[0])
+            assert served != port
+            with socket.create_connection(("127.0.0.1", served), timeout=5):
+                pass                                   # a bare probe: no traceback for it
+            with urllib.request.urlopen(f"http://127.0.0.1:{served}/", timeout=10) as page:
+                assert page.status == 200 and b"<html" in page.read(2000).lower()
+            proc.send_signal(signal.SIGINT)
+            _out, err = proc.communicate(timeout=30)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.communicate()
+    assert proc.returncode == 0, f"{proc.returncode}: {err}"
+    assert "Traceback" not in err and "stopped" in err
