@@ -46,7 +46,3 @@ class Chamber:
     def floor(self, p: float) -> float:
         """The pressure after the vapour floor is applied."""
         return p if p > self.p_vap else self.p_vap
-
-    def stiffness(self, area: float, x: float) -> float:
-        """Hydraulic spring S²/C [N/m] of the trapped column (for eq. 16's f_max)."""
-        return area * area / self.capacity(x)

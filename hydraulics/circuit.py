@@ -27,8 +27,8 @@ class Circuit:
     and ``drive(p1, p2)`` (force in N, or torque in N·m for the rotary motor).
 
     State after :meth:`step`: ``p1``, ``p2`` at the end of the step; the flows
-    ``q_supply``, ``qa``, ``qb`` at its start; ``cavitation`` (ever) and
-    ``cavitating`` (on the last step).
+    ``q_supply``, ``qa``, ``qb`` at its start; ``cavitation``: a pressure has
+    been held at the vapour floor.
     """
 
     chamber1: Chamber
@@ -47,7 +47,6 @@ class Circuit:
         self.qa = 0.0
         self.qb = 0.0
         self.cavitation = False
-        self.cavitating = False
 
     def _fused_rates(self):  # pragma: no cover - abstract
         """Return ``rates(t, pos, vel, p1, p2) -> (dp1, dp2, q_supply, qa, qb)``."""
@@ -55,10 +54,6 @@ class Circuit:
 
     def drive(self, p1: float, p2: float) -> float:  # pragma: no cover - abstract
         raise NotImplementedError
-
-    def force_now(self) -> float:
-        """The drive force (torque) at the current pressures."""
-        return self.drive(self.p1, self.p2)
 
     def step(self, t: float, dt: float, pos: float, vel: float, acc: float = 0.0) -> float:
         """Advance the pressures from t to t + dt; return the mean drive over the step."""
@@ -98,7 +93,6 @@ class Circuit:
             n1, cav = pv1, True
         if n2 <= pv2:
             n2, cav = pv2, True
-        self.cavitating = cav
         if cav:
             self.cavitation = True
         self.p1, self.p2 = n1, n2
@@ -227,7 +221,7 @@ class RotaryCircuit(Circuit):
         pcr2 = self.p_cr * self.p_cr
         Dm, p_T = self.Dm, self.tank_pressure
         C1, C2, Z1, Z2, pv1, pv2 = c1.C0, c2.C0, c1.Z, c2.Z, c1.p_vap, c2.p_vap
-        g1s, g2s, dg1, dg2 = dist._g1s, dist._g2s, dist._dg1, dist._dg2
+        g1s, g2s, dg1, dg2 = dist.g1_start, dist.g2_start, dist.g1_gain, dist.g2_gain
         t_open = dist.opening_time
         sqrt, sin = math.sqrt, math.sin
 

@@ -16,7 +16,7 @@ class Distributor:
     """
 
     __slots__ = ("R1_start", "R2_start", "R1_open", "R2_open", "opening_time",
-                 "_g1s", "_g2s", "_dg1", "_dg2")
+                 "g1_start", "g2_start", "g1_gain", "g2_gain")
 
     def __init__(self, R1_start: float, R2_start: float, R1_open: float, R2_open: float,
                  opening_time: float):
@@ -25,10 +25,11 @@ class Distributor:
         self.R1_start, self.R2_start = R1_start, R2_start
         self.R1_open, self.R2_open = R1_open, R2_open
         self.opening_time = opening_time
-        self._g1s = 1.0 / math.sqrt(R1_start)
-        self._g2s = 1.0 / math.sqrt(R2_start)
-        self._dg1 = 1.0 / math.sqrt(R1_open) - self._g1s
-        self._dg2 = 1.0 / math.sqrt(R2_open) - self._g2s
+        # 1/√R at the start, and what the full opening adds to it
+        self.g1_start = 1.0 / math.sqrt(R1_start)
+        self.g2_start = 1.0 / math.sqrt(R2_start)
+        self.g1_gain = 1.0 / math.sqrt(R1_open) - self.g1_start
+        self.g2_gain = 1.0 / math.sqrt(R2_open) - self.g2_start
 
     def opening(self, t: float) -> float:
         """Opening fraction 0…1 at time t (1 at once if opening_time = 0)."""
@@ -41,7 +42,7 @@ class Distributor:
     def conductances(self, t: float) -> tuple[float, float]:
         """(1/√R1(t), 1/√R2(t)) [m³/(s·Pa^½)]."""
         s = self.opening(t)
-        return self._g1s + self._dg1 * s, self._g2s + self._dg2 * s
+        return self.g1_start + self.g1_gain * s, self.g2_start + self.g2_gain * s
 
     def resistances(self, t: float) -> tuple[float, float]:
         """(R1(t), R2(t)) [Pa·s²/m⁶]."""

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from .config import PARAMS, ConfigError, load_config
+from .results import check_out_dir
 
 __all__ = ["main", "build_parser", "config_from_args", "add_config_options", "Progress",
            "default_out", "fail"]
@@ -110,7 +111,7 @@ def cmd_trial(args: argparse.Namespace) -> int:
     check_timestep(cfg)  # refuse before anything is created
     if args.every < 1:
         raise ConfigError(f"--every {args.every}: use a whole number ≥ 1")
-    out = Path(args.out) if args.out else default_out("trial")
+    out = check_out_dir(args.out if args.out else default_out("trial"))
     bar = Progress(cfg["solver.duration"], f"ram ({args.engine})",
                    None if not args.quiet else False)
     try:
@@ -120,6 +121,8 @@ def cmd_trial(args: argparse.Namespace) -> int:
     result.write(out, every=args.every, plot=not args.no_plot)
     if not args.quiet:
         print(format_summary(result.summary))
+        for w in result.summary["warnings"]:
+            print(f"  warning            {w}")
         print(f"  written            {out}/timeseries.csv, summary.json"
               + ("" if args.no_plot else ", ram.png"))
     return 0
@@ -190,6 +193,11 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # `rammer-mj trial | head`: the reader left, not an error
         sys.stderr.close()
         return 0
+    except OSError as err:  # e.g. the disk filled up while writing the results
+        where = f" {err.filename}" if getattr(err, "filename", None) else ""
+        print(f"rammer-mj {args.command}: cannot write{where}: {err.strerror or err}; "
+              "check the output folder", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from .config import Config, ConfigError
-from .results import TrialResult, _jsonable, write_atomic
+from .results import TrialResult, _jsonable, check_out_dir, write_files
 
 __all__ = ["Claim", "claims", "compare", "register", "ROW_KEYS"]
 
@@ -142,33 +142,34 @@ def _csv(rows: list[dict[str, Any]]) -> str:
     return buf.getvalue()
 
 
-def write(report: dict[str, Any], out: Path) -> None:
+def write(report: dict[str, Any], out: Path) -> Path:
+    """compare.csv, compare.json and compare.png into ``out`` (all or nothing)."""
     from .plots import plot_compare
 
-    out.mkdir(parents=True, exist_ok=True)
-    write_atomic(out / "compare.csv", _csv(report["rows"]))
     doc = {
         "rows": report["rows"],
         "claims": {f"{j:g}": [c.__dict__ for c in cl] for j, cl in report["claims"].items()},
         "config": next(iter(report["results"].values())).config.to_dict(),
     }
-    write_atomic(out / "compare.json", json.dumps(_jsonable(doc), indent=2) + "\n")
     res: dict[str, list[TrialResult]] = {m: [] for m in MOTORS}
     for (_, m), r in report["results"].items():
         res[m].append(r)
-    write_atomic(out / "compare.png", plot_compare([res["linear"], res["rotary"]]))
+    return write_files(out, {
+        "compare.csv": _csv(report["rows"]),
+        "compare.json": json.dumps(_jsonable(doc), indent=2) + "\n",
+        "compare.png": plot_compare([res["linear"], res["rotary"]]),
+    })
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
     from .cli import config_from_args, default_out
 
     cfg = config_from_args(args)
-    elevations = args.elevation
-    if elevations:
-        for j in elevations:
-            cfg.replace({"mechanics.elevation_deg": j})  # validates each
+    elevations = list(dict.fromkeys(args.elevation)) if args.elevation else None
+    for j in elevations or ():
+        cfg.replace({"mechanics.elevation_deg": j})  # validates each
+    out = check_out_dir(args.out if args.out else default_out("compare"))
     report = compare(cfg, elevations)
-    out = Path(args.out) if args.out else default_out("compare")
     write(report, out)
     if not args.quiet:
         print("Linear (regenerative cylinder) against rotary (motor, pinion and rack), "

@@ -164,22 +164,30 @@ def _unknown(key: str) -> ConfigError:
     return ConfigError(f"config: unknown key {key}; {hint}", key)
 
 
+def _show(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
 def _coerce(param: Param, value: Any) -> Any:
     key = param.key
     fix = f"use {param.range_text()}"
     if param.kind == "bool":
         if not isinstance(value, bool):
-            raise ConfigError(f"config: {key} = {value!r} is not true/false; {fix}", key)
+            raise ConfigError(f"config: {key} = {_show(value)} is not true/false; {fix}", key)
         return value
     if param.kind == "choice":
         if not isinstance(value, str) or value not in param.choices:
-            raise ConfigError(f"config: {key} = {value!r} is not allowed; {fix}", key)
+            raise ConfigError(f"config: {key} = {_show(value)} is not allowed; {fix}", key)
         return value
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ConfigError(f"config: {key} = {value!r} is not a number; {fix}", key)
-    x = float(value)
+        raise ConfigError(f"config: {key} = {_show(value)} is not a number; {fix}", key)
+    try:
+        x = float(value)
+    except OverflowError:  # a TOML integer too large for a float
+        x = math.inf
     if not math.isfinite(x):
-        raise ConfigError(f"config: {key} = {value!r} is not finite; {fix}", key)
+        raise ConfigError(f"config: {key} = {_show(value)} is not finite; {fix}", key)
     bad = (
         (param.lo is not None and (x < param.lo or (param.lo_open and x == param.lo)))
         or (param.hi is not None and (x > param.hi or (param.hi_open and x == param.hi)))
@@ -214,6 +222,11 @@ def _cross_check(v: Mapping[str, Any]) -> None:
                 f"config: rotary.R{n}_start = {start:g} is below rotary.R{n} = {full:g} "
                 f"(the distributor opens, so resistance falls); use rotary.R{n}_start ≥ {full:g}",
                 f"rotary.R{n}_start")
+    if v["solver.duration"] < 10 * v["solver.timestep"]:
+        raise ConfigError(
+            f"config: solver.duration = {v['solver.duration']:g} s is shorter than 10 steps of "
+            f"solver.timestep; use solver.duration ≥ {10 * v['solver.timestep']:g} s",
+            "solver.duration")
     if v["rotary.tank_pressure"] < v["hydraulics.vapour_pressure"]:
         raise ConfigError(
             f"config: rotary.tank_pressure = {v['rotary.tank_pressure']:g} Pa is below "
@@ -306,6 +319,12 @@ def parse_override(text: str) -> tuple[str, Any]:
         raise ConfigError(f"--set {text!r} has no '='; write --set KEY=VALUE, "
                           "e.g. --set mechanics.elevation_deg=45")
     key, raw = (s.strip() for s in text.split("=", 1))
+    if not key:
+        raise ConfigError(f"--set {text!r} has no key; write --set KEY=VALUE, "
+                          "e.g. --set mechanics.elevation_deg=45")
+    if "\n" in raw or "\r" in raw:
+        raise ConfigError(f"config: {key} has a line break in its value; give one value "
+                          "per --set", key)
     if key not in _BY_KEY:
         raise _unknown(key)
     if raw == "":

@@ -70,7 +70,8 @@ def build_spec(config: Config | None = None) -> mujoco.MjSpec:
     spec.body("cradle").quat = _axis_quat([0, 1, 0], -j)
     tray_frame = spec.body("loading_tray")
     tray_frame.pos = [-(L - _BREECH_BEFORE_END), 0.0, 0.0]
-    tray_front = L - _BREECH_BEFORE_END + 0.075
+    # a very short ram still gets a tray (at least 0.2 m of it)
+    tray_front = max(L - _BREECH_BEFORE_END + 0.075, _TRAY_REAR + 0.2)
     for name in ("tray", "tray_rail_left", "tray_rail_right"):
         g = spec.geom(name)
         g.pos = [0.5 * (_TRAY_REAR + tray_front), g.pos[1], g.pos[2]]
@@ -186,6 +187,5 @@ class Handles:
         if self.rotary:
             self.rotor_qpos = int(model.joint("rotor_hinge").qposadr[0])
             self.rotor_dof = int(model.joint("rotor_hinge").dofadr[0])
-        self.actuator = 0
         self.head_face = int(model.geom("rammer_head").id)
         self.shell_base = int(model.geom("shell_base").id)

@@ -93,6 +93,11 @@ MAX_STEP = 2e-3  # s
 # y indices
 Q, QD, XS, VS, P1, P2 = range(6)
 
+# "fell back" needs the shell to have left the retainer by this much first; a
+# shell that barely stirred and slides back just settles there (MuJoCo's soft
+# retainer lets a resting shell sink in by microns, so it cannot tell less).
+FALL_ARM = 5e-5  # m
+
 REASONS = ("end position reached", "fell back", "stroke stop", "stalled", "duration exceeded")
 
 
@@ -397,6 +402,7 @@ class _State:
 
     offload: bool
     hit_front: bool = False
+    xs_max: float = 0.0  # the farthest the shell has been (at switches: x_s peaks at v_s = 0)
     t_engage: float | None = None
     t_quiet: float | None = 0.0
     cavitation: bool = False
@@ -517,18 +523,26 @@ class _Run:
         """
         P, st = self.P, self.st
         y = y.copy()
+        st.xs_max = max(st.xs_max, float(y[XS]))
         if "s_end" in fired:
             self.note(t, "shell reaches the end position")
             return m, y, "end position reached"
+        landed = False
         if "s_retainer" in fired:
-            self.note(t, "shell falls back onto the retainer")
-            return m, y, "fell back"
+            if st.xs_max > FALL_ARM:
+                self.note(t, "shell falls back onto the retainer")
+                return m, y, "fell back"
+            landed = True  # it had barely left: it settles back, stuck
         if "stall" in fired:
             self.note(t, "rammer and shell at rest")
             return m, y, "stalled"
         fired0 = fired
         link_trusted = bool(fired & {"l_contact", "l_gap", "l_release", "l_grip"})
         self._restore_held(y, m)
+        if landed:
+            y[XS], y[VS] = 0.0, 0.0
+            m = replace(m, shell="stuck")
+            self.note(t, "shell settles back onto the retainer")
         for n_pass in range(8):
             before = m
             m, end = self._switch_rammer(t, y, m, fired)
@@ -647,9 +661,12 @@ class _Run:
                 return replace(m, shell="bwd"), None
             return m, None
         if m.shell == "bwd" and y[XS] < 0.0:
-            y[XS] = 0.0
-            self.note(t, "shell falls back onto the retainer")
-            return m, "fell back"
+            y[XS], y[VS] = 0.0, 0.0
+            if st.xs_max > FALL_ARM:
+                self.note(t, "shell falls back onto the retainer")
+                return m, "fell back"
+            self.note(t, "shell settles back onto the retainer")
+            return replace(m, shell="stuck"), None
         moving_on = y[VS] > 0.0 if m.shell == "fwd" else y[VS] < 0.0
         if "s_stop" not in fired and (moving_on or y[VS] == 0.0):
             return m, None

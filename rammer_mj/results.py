@@ -9,14 +9,16 @@ from __future__ import annotations
 import json
 import math
 import os
+import shutil
 import tempfile
+import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .config import Config
+from .config import Config, ConfigError
 
 __all__ = [
     "COLUMNS",
@@ -24,7 +26,9 @@ __all__ = [
     "TrialResult",
     "make_result",
     "verdict",
+    "check_out_dir",
     "write_atomic",
+    "write_files",
 ]
 
 # Columns every engine writes, SI units.
@@ -41,17 +45,8 @@ COLUMNS = (
     "q_supply",    # m³/s, Q_G (linear) or Q_1 (rotary)
 )
 
-UNITS = {
-    "t": "s", "x_rammer": "m", "v_rammer": "m/s", "x_shell": "m", "v_shell": "m/s",
-    "p1": "Pa", "p2": "Pa", "force_ram": "N", "force_link": "N", "q_supply": "m^3/s",
-}
-
 # Table 1: separate-loading projectile, ramming velocity above 0.3 m/s, at most 3 m/s.
 TABLE1_SEPARATE_PROJECTILE = (0.3, 3.0)
-
-# mkstemp makes 0600 files; results should get the user's normal permissions.
-_UMASK = os.umask(0o022)
-os.umask(_UMASK)
 
 # "Steady" = the last 70 % of the ram (issue 2).
 STEADY_FRACTION = 0.7
@@ -93,45 +88,112 @@ class TrialResult:
     def write(self, out: str | Path, *, every: int = 1, plot: bool = True) -> Path:
         """Write timeseries.csv, summary.json and ram.png into ``out``.
 
-        The files appear complete or not at all; ``out`` is created only once
-        everything is ready to be written.
+        Everything is rendered in memory first; then each file is written
+        atomically (see :func:`write_files`), so a failure leaves no half file
+        and, for a new folder, no folder at all.
         """
-        from .plots import plot_ram  # matplotlib only when asked for
-
-        out = Path(out)
-        out.mkdir(parents=True, exist_ok=True)
-        write_atomic(out / "timeseries.csv", timeseries_csv(self.series, every))
-        write_atomic(out / "summary.json", json.dumps(_jsonable(self.summary), indent=2) + "\n")
+        files = {"timeseries.csv": timeseries_csv(self.series, every),
+                 "summary.json": json.dumps(_jsonable(self.summary), indent=2) + "\n"}
         if plot:
-            png = plot_ram(self)
-            write_atomic(out / "ram.png", png)
+            from .plots import plot_ram  # matplotlib only when asked for
+
+            files["ram.png"] = plot_ram(self)
+        return write_files(out, files)
+
+
+def check_out_dir(out: str | Path) -> Path:
+    """Refuse, before any work, an output folder that cannot be made or written."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out {out}: exists and is not a folder; give a folder path")
+    probe = out
+    while not probe.exists():
+        probe = probe.parent
+    if not probe.is_dir():
+        raise ConfigError(f"--out {out}: {probe} is not a folder; give a folder path")
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise ConfigError(f"--out {out}: cannot write in {probe}; choose another folder")
+    return out
+
+
+def write_files(out: str | Path, files: dict[str, str | bytes]) -> Path:
+    """Write rendered files into ``out``: all or, for a new folder, nothing.
+
+    A new folder is filled under a temporary name beside it and renamed into
+    place; in an existing folder every file is first written under a temporary
+    name, and only when all are written are they renamed over the old ones.
+    """
+    out = Path(out)
+    if out.is_dir():
+        for name in files:
+            if (out / name).is_dir():
+                raise IsADirectoryError(21, "Is a directory", str(out / name))
+        staged: list[tuple[Path, Path]] = []
+        try:
+            for name, content in files.items():
+                staged.append((_write_temp(out / name, content), out / name))
+            for tmp, final in staged:
+                os.replace(tmp, final)
+        finally:
+            for tmp, _ in staged:
+                tmp.unlink(missing_ok=True)
         return out
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.", suffix=".tmp"))
+    try:
+        os.chmod(tmp, 0o777 & ~_umask())
+        for name, content in files.items():
+            write_atomic(tmp / name, content)
+        os.rename(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return out
 
 
 def timeseries_csv(series: dict[str, np.ndarray], every: int = 1) -> str:
+    """CSV text of the series, every ``every``-th row and always the last one."""
     names = list(series)
-    data = np.column_stack([np.asarray(series[n], dtype=float)[::every] for n in names])
+    n = len(series["t"])
+    rows = np.arange(0, n, every)
+    if n and rows[-1] != n - 1:
+        rows = np.append(rows, n - 1)
+    data = np.column_stack([np.asarray(series[name], dtype=float)[rows] for name in names])
     header = ",".join(names)
     lines = [header]
     lines.extend(",".join(f"{v:.9g}" for v in row) for row in data)
     return "\n".join(lines) + "\n"
 
 
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def _write_temp(path: Path, content: str | bytes) -> Path:
+    """Write ``content`` to a fresh temporary file beside ``path``; return its name."""
+    data = content.encode("utf-8") if isinstance(content, str) else content
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.{uuid.uuid4().hex[:8]}.tmp")
+    # os.open applies the umask to 0o666: the file gets the user's usual mode
+    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return tmp
+
+
 def write_atomic(path: Path, content: str | bytes) -> None:
     """Write via a temporary file in the same folder and rename it into place."""
     path = Path(path)
-    mode = "wb" if isinstance(content, bytes) else "w"
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    tmp = _write_temp(path, content)
     try:
-        with os.fdopen(fd, mode, **({} if mode == "wb" else {"encoding": "utf-8"})) as fh:
-            fh.write(content)
-        os.chmod(tmp, 0o666 & ~_UMASK)
         os.replace(tmp, path)
     except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
+        tmp.unlink(missing_ok=True)
         raise
 
 
@@ -154,6 +216,7 @@ def make_result(config: Config, engine: str, series: dict[str, np.ndarray], *,
                 rammed: bool, t_ram: float | None, v_shell_end: float | None,
                 v_rammer_end: float | None, t_engage: float | None, reason: str,
                 cavitation: bool, t_end: float, extra: dict[str, Any] | None = None,
+                warnings: tuple[str, ...] | list[str] = (),
                 ) -> TrialResult:
     """Assemble the summary from an engine's series and events.
 
@@ -196,6 +259,7 @@ def make_result(config: Config, engine: str, series: dict[str, np.ndarray], *,
         "cavitation": bool(cavitation),
         "t_end": float(t_end),
         "steps": int(len(t)),
+        "warnings": list(warnings),
         "config": config.to_dict(),
     }
     return TrialResult(config, engine, series, summary, extra or {})

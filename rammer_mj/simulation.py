@@ -8,7 +8,8 @@ and take one ``mj_step``.  Events end the trial (MODEL.md §1):
 
 - ``end position reached``: x_s = L_ram (the ram's result, ``t_ram`` by cubic
   Hermite interpolation inside the step);
-- ``fell back``: the shell, having left the retainer, comes back onto it;
+- ``fell back``: the shell, having left the retainer (by FALL_ARM = 50 µm),
+  comes back onto it;
 - ``stroke stop``: the rammer is on its front stop and the shell stops short;
 - ``stalled``: rammer and shell both at rest for 50 ms;
 - ``duration exceeded``: ``solver.duration`` reached.
@@ -37,6 +38,8 @@ _REST_SPEED = 1e-4       # m/s: below this both bodies count as at rest
 _REST_TIME = 0.05        # s: how long at rest before "stalled"
 _CHECK_EVERY = 10        # steps between the slower event checks
 _CHUNK = 2000            # steps between progress reports
+FALL_ARM = 5e-5          # m: the shell has left the retainer (both engines use it)
+FALL_FIRE = 1e-5         # m: ... and is back on it
 
 
 def _hermite_root(x0, v0, x1, v1, dt, target):
@@ -60,9 +63,9 @@ def _hermite_root(x0, v0, x1, v1, dt, target):
 class Simulation:
     """One trial's MuJoCo model, data and hydraulic circuit.
 
-    ``offload=True`` is the paper's off-load condition (§6 item 7): the shell
-    is held far ahead, so the linkage never engages; the trial runs until the
-    rammer reaches its front stop.
+    ``offload=True`` is the paper's off-load condition (§6 item 7): no shell,
+    the linkage spring and damper are off and the shell stays on its retainer;
+    the trial runs until the rammer reaches its front stop.
     """
 
     def __init__(self, config: Config | None = None, *, offload: bool = False):
@@ -74,9 +77,6 @@ class Simulation:
         self.handles = Handles(self.model)
         self.rotary = cfg["motor"] == "rotary"
         self.circuit = (RotaryCircuit if self.rotary else LinearCircuit).from_config(cfg)
-        if offload:
-            # No shell: disable the linkage spring; the shell stays on its retainer.
-            self.model.tendon_stiffness[self.handles.linkage] = 0.0
 
     def run(self, progress: Callable[[float, float], None] | None = None) -> TrialResult:
         cfg, m, d, hd, circuit = self.config, self.model, self.data, self.handles, self.circuit
@@ -88,19 +88,23 @@ class Simulation:
         c_link = cfg["mechanics.linkage_damping"]
         k_link = cfg["mechanics.linkage_stiffness"]
         i_r = cfg["rotary.pinion_radius"] if self.rotary else 1.0
+        offload = self.offload
 
+        link = hd.linkage
+        m.tendon_stiffness[link] = 0.0 if offload else k_link
+        m.tendon_damping[link] = 0.0
         mujoco.mj_resetData(m, d)
         mujoco.mj_forward(m, d)
         circuit.reset()
         qpos, qvel, ctrl = d.qpos, d.qvel, d.ctrl
-        tendon_damping = m.tendon_damping
+        tendon_damping, tendon_stiffness = m.tendon_damping, m.tendon_stiffness
         ir, is_ = hd.rammer_qpos, hd.shell_qpos
         iv_r, iv_s = hd.rammer_dof, hd.shell_dof
         idrive_q = hd.rotor_qpos if self.rotary else ir
         idrive_v = hd.rotor_dof if self.rotary else iv_r
         step = circuit.step
         mj_step = mujoco.mj_step
-        offload = self.offload
+        switch_link = c_link > 0.0 and not offload
 
         n_max = int(math.floor(t_max / dt + 1e-9))
         rec_q: list[list[float]] = []
@@ -113,75 +117,75 @@ class Simulation:
 
         drive_v_prev = 0.0
         t_engage = None
-        damper_on = False
+        link_state = "open"
         reason = "duration exceeded"
         rammed = False
-        fall_line = -math.inf  # x_s at which the shell counts as fallen back
+        # "fell back": armed once the shell is FALL_ARM off the retainer, fired
+        # when it is back within 10 µm (the soft retainer sinks in by microns)
+        arm_line, fall_line = FALL_ARM, -math.inf
         front_stop = False
         rest_since = None
         n = 0
         q = qpos.tolist()
         v = qvel.tolist()
-        while n < n_max:
-            n_end = min(n + _CHUNK, n_max)
-            while n < n_end:
-                t = n * dt
-                add_q(q)
-                add_v(v)
-                add_p1(circuit.p1)
-                add_p2(circuit.p2)
-                vd = v[idrive_v]
-                ctrl[0] = step(t, dt, q[idrive_q], vd, (vd - drive_v_prev) / dt if n else 0.0)
-                add_qs(circuit.q_supply)
-                drive_v_prev = vd
-                if c_link > 0.0:
-                    # The damper acts only while the linkage pushes (MODEL.md §2);
-                    # a tendon's own damping would act in the dead band too.
-                    comp = q[ir] - q[is_] - dx
-                    push = comp > 0.0 and k_link * comp + c_link * (v[iv_r] - v[iv_s]) > 0.0
-                    if push != damper_on:
-                        tendon_damping[hd.linkage] = c_link if push else 0.0
-                        damper_on = push
-                mj_step(m, d)
-                n += 1
-                q_prev, v_prev = q, v
-                q = qpos.tolist()
-                v = qvel.tolist()
-                if t_engage is None and q[ir] - q[is_] > dx and not offload:
-                    t_engage = _engage_time(q_prev, v_prev, q, v, ir, is_, iv_r, iv_s, dx, t, dt)
-                xs = q[is_]
-                if xs >= L and not offload:
-                    rammed = True
-                    reason = "end position reached"
-                    break
-                if xs <= fall_line:
-                    # back on the retainer after having left it; checked every step
-                    # because the soft retainer holds it there only briefly
-                    reason = "fell back"
-                    break
-                if n % _CHECK_EVERY == 0:
-                    vs, xr, vr = v[iv_s], q[ir], v[iv_r]
-                    if xs > 1e-3:
-                        fall_line = 1e-5
-                    if xr >= h - 1e-4:
-                        front_stop = True
-                    if front_stop and (vs < _REST_SPEED or offload):
-                        reason = "stroke stop"
-                        break
-                    if abs(vs) < _REST_SPEED and abs(vr) < _REST_SPEED and n * dt > _REST_TIME:
-                        if rest_since is None:
-                            rest_since = n * dt
-                        elif n * dt - rest_since >= _REST_TIME and (
-                                t_engage is not None or n * dt > 0.5):
-                            reason = "stalled"
-                            break
-                    else:
-                        rest_since = None
-            else:
-                if progress is not None:
-                    progress(n * dt, t_max)
-                continue
-            break
+        next_report = _CHUNK
+        ended = False
+        while n < n_max and not ended:
+            t = n * dt
+            add_q(q)
+            add_v(v)
+            add_p1(circuit.p1)
+            add_p2(circuit.p2)
+            vd = v[idrive_v]
+            ctrl[0] = step(t, dt, q[idrive_q], vd, (vd - drive_v_prev) / dt if n else 0.0)
+            add_qs(circuit.q_supply)
+            drive_v_prev = vd
+            if switch_link:
+                # F_link = max(0, k c + c_RAM ċ) for c > 0 (MODEL.md §2): the tendon's
+                # damping would act in the dead band too, and the spring must let go
+                # while the damper would pull; so both are switched per step.
+                comp = q[ir] - q[is_] - dx
+                if comp <= 0.0:
+                    state = "open"
+                elif k_link * comp + c_link * (v[iv_r] - v[iv_s]) > 0.0:
+                    state = "push"
+                else:
+                    state = "released"
+                if state != link_state:
+                    tendon_damping[link] = c_link if state == "push" else 0.0
+                    tendon_stiffness[link] = 0.0 if state == "released" else k_link
+                    link_state = state
+            mj_step(m, d)
+            n += 1
+            q_prev, v_prev = q, v
+            q = qpos.tolist()
+            v = qvel.tolist()
+            if t_engage is None and q[ir] - q[is_] > dx and not offload:
+                t_engage = _engage_time(q_prev, v_prev, q, v, ir, is_, iv_r, iv_s, dx, t, dt)
+            xs = q[is_]
+            if xs >= L and not offload:
+                rammed, reason, ended = True, "end position reached", True
+            elif xs <= fall_line:
+                reason, ended = "fell back", True
+            elif xs > arm_line:
+                arm_line, fall_line = math.inf, FALL_FIRE
+            if n % _CHECK_EVERY == 0 and not ended:
+                vs, xr, vr = v[iv_s], q[ir], v[iv_r]
+                if xr >= h - 1e-4:
+                    front_stop = True
+                if front_stop and (vs < _REST_SPEED or offload):
+                    reason, ended = "stroke stop", True
+                elif abs(vs) < _REST_SPEED and abs(vr) < _REST_SPEED and n * dt > _REST_TIME:
+                    if rest_since is None:
+                        rest_since = n * dt
+                    elif n * dt - rest_since >= _REST_TIME and (
+                            t_engage is not None or n * dt > 0.5):
+                        reason, ended = "stalled", True
+                else:
+                    rest_since = None
+            if progress is not None and n >= next_report:
+                progress(n * dt, t_max)
+                next_report += _CHUNK
         if progress is not None:
             progress(n * dt, t_max)
         if reason == "duration exceeded" and t_engage is None and not offload:
@@ -228,7 +232,8 @@ class Simulation:
             cfg, "mujoco", series, rammed=rammed, t_ram=t_ram, v_shell_end=v_s_end,
             v_rammer_end=v_r_end, t_engage=t_engage, reason=reason,
             cavitation=circuit.cavitation, t_end=t_end,
-            extra={"qpos": qarr, "model": m, "f_max": self.limits.f_max})
+            extra={"qpos": qarr, "model": m, "f_max": self.limits.f_max},
+            warnings=self.limits.warnings)
 
 
 def _engage_time(q0, v0, q1, v1, ir, is_, iv_r, iv_s, dx, t, dt):

@@ -1,72 +1,160 @@
-"""The time-step criterion (eq. 16) and the hydraulic relaxation limit."""
+"""Which time steps a configuration can take: eq. 16, RK4 stability, resolution.
+
+Three checks, each with a message naming the key and the largest step allowed:
+
+1. eq. 16, the paper's criterion Δt ≤ 1/(π f_max), f_max the highest natural
+   frequency of the undamped linearised system: masses, linkage, and the
+   hydraulic springs S²/C of the chambers at their stiffest (MODEL.md §4).
+2. RK4 stability of the whole linearised system — mechanics, the explicit
+   joint and linkage damping, and the pressure equations with the orifices'
+   laminar-core conductance and the losses Z — at its stiffest state.  Both
+   MuJoCo's RK4 and the hydraulics' RK4 are explicit: an eigenvalue λ with
+   |R(λΔt)| > 1, R the RK4 stability polynomial, grows without bound.
+3. The source pulsation needs at least 20 steps a period to be seen at all
+   (at f_p = 1/Δt the RK4 stages sample the sine at its zeros).
+4. The engaged linkage needs at least 8 steps a half-period: its kink (the
+   clearance closing) lands inside a step, and a stiff linkage passes eq. 16
+   long before it is resolved (k = 1e9 N/m: 3 steps, 25 % error).
+
+Between 8 and 30 steps a half-period the ram runs with a warning: a few per
+cent less accurate (k = 1e8 N/m at 0.1 ms: 10 steps, 2 %).
+"""
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from .config import Config, ConfigError
 
-__all__ = ["StepLimits", "step_limits", "check_timestep"]
+__all__ = ["StepLimits", "step_limits", "check_timestep", "linearised_system"]
 
-# Classical RK4 is stable for real negative λΔt down to about −2.785.
-_RK4_REAL_LIMIT = 2.785
+STEPS_PER_PULSATION = 20
+STEPS_PER_CONTACT = 30   # steps over half a period of the engaged linkage: below, a warning
+MIN_STEPS_PER_CONTACT = 8  # below this the contact is not resolved at all: refused
 
 
 @dataclass(frozen=True)
 class StepLimits:
     f_max: float          # Hz, highest natural frequency of the undamped linearised system
     dt_eq16: float        # s, 1/(π f_max)  (eq. 16)
-    relax_rate: float     # 1/s, fastest pressure relaxation through an orifice's laminar core
-    dt_relax: float       # s, RK4's real-axis limit for that rate
+    dt_rk4: float         # s, largest step with every |R(λΔt)| ≤ 1
+    dt_pulsation: float   # s, 1/(20 f_p)
+    dt_contact: float     # s, half-period of the engaged linkage / 8 (refused beyond)
+    dt_contact_good: float  # s, half-period / 30 (a warning beyond)
+    warnings: tuple[str, ...] = field(default=())
 
     @property
     def dt_max(self) -> float:
-        return min(self.dt_eq16, self.dt_relax)
+        return min(self.dt_eq16, self.dt_rk4, self.dt_pulsation, self.dt_contact)
+
+
+def linearised_system(cfg: Config, *, damped: bool = True) -> np.ndarray:
+    """The state matrix A of ẏ = A y, linearised at the stiffest state.
+
+    States: drive position and velocity (x_r, v_r — or φ, ω for the rotary
+    motor), x_s, v_s, p1, p2.  The linkage is engaged; capacities are at their
+    smallest; each orifice at its laminar-core conductance (its largest).
+    ``damped=False`` drops damping and the pressure equations' own relaxation
+    but keeps the hydraulic springs: the undamped system of eq. 16.
+    """
+    from hydraulics import LinearCircuit, RotaryCircuit
+
+    k = cfg["mechanics.linkage_stiffness"]
+    c = cfg["mechanics.linkage_damping"] if damped else 0.0
+    m_r, m_s = cfg["mechanics.rammer_mass"], cfg["ammunition.projectile_mass"]
+    A = np.zeros((6, 6))
+    A[0, 1] = A[2, 3] = 1.0
+    if cfg["motor"] == "rotary":
+        circ = RotaryCircuit.from_config(cfg)
+        i = cfg["rotary.pinion_radius"]
+        J = cfg["rotary.rotor_inertia"] + m_r * i * i              # eq. 24
+        b = cfg["rotary.damping"] if damped else 0.0
+        D1 = D2 = circ.Dm                                           # eqs. 23, 25, 26
+        gr = i                                                      # x_r = i·φ
+        C1, C2 = circ.chamber1.capacity(0.0), circ.chamber2.capacity(0.0)
+        g1, g2 = (1.0 / math.sqrt(R * circ.p_cr) for R in circ.distributor.resistances(1e9))
+        G = np.array([[g1, 0.0], [0.0, g2]])                          # inlet, outlet to tank
+    else:
+        circ = LinearCircuit.from_config(cfg)
+        J, b, gr = m_r, (cfg["linear.damping"] if damped else 0.0), 1.0
+        D1, D2 = circ.S1, circ.S2                                   # eqs. 9, 10, 11
+        h = cfg["linear.stroke"]
+        C1, C2 = circ.chamber1.capacity(0.0), circ.chamber2.capacity(h)
+        g1, g2 = circ.orifice1.max_conductance, circ.orifice2.max_conductance
+        G = np.array([[g1 + g2, -g2], [-g2, g2]])                     # source, rod → cap side
+    Z = np.diag([circ.chamber1.Z, circ.chamber2.Z])
+    # drive: J q̈ = D1 p1 − D2 p2 − b q̇ − gr (k (gr q − x_s) + c (gr q̇ − v_s))
+    A[1, 0] = -gr * gr * k / J
+    A[1, 1] = -(b + gr * gr * c) / J
+    A[1, 2] = gr * k / J
+    A[1, 3] = gr * c / J
+    A[1, 4], A[1, 5] = D1 / J, -D2 / J
+    # shell: m_s ẍ_s = k (gr q − x_s) + c (gr q̇ − v_s)
+    A[3, 0], A[3, 1], A[3, 2], A[3, 3] = gr * k / m_s, gr * c / m_s, -k / m_s, -c / m_s
+    # chambers: C ṗ = ∓ D q̇ − (G + Z) p
+    A[4, 1], A[5, 1] = -D1 / C1, D2 / C2
+    if damped:
+        A[4:, 4:] = -np.diag([1 / C1, 1 / C2]) @ (G + Z)
+    return A
+
+
+def _rk4_gain(z: np.ndarray) -> np.ndarray:
+    return np.abs(1 + z + z**2 / 2 + z**3 / 6 + z**4 / 24)
+
+
+def _largest_stable_step(eig: np.ndarray) -> float:
+    eig = eig[np.abs(eig) > 1e-12]
+    if eig.size == 0:
+        return math.inf
+
+    def stable(dt: float) -> bool:
+        return bool(np.all(_rk4_gain(eig * dt) <= 1.0 + 1e-12))
+
+    lo, hi = 0.0, 2.83 / np.abs(eig).max()   # RK4's region lies within |z| < 2.83
+    if stable(hi):
+        return hi
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if stable(mid) else (lo, mid)
+    return lo
 
 
 def step_limits(cfg: Config) -> StepLimits:
-    """f_max of the undamped linearised system and the largest stable step.
-
-    Mechanics plus the hydraulic springs S²/C of each chamber, taken at their
-    stiffest (smallest capacity), with the linkage engaged (eq. 16, MODEL.md §4).
-    The orifices make no oscillation, but their laminar core relaxes a
-    chamber at G_max/C, which the explicit RK4 of the hydraulics must resolve.
-    """
-    k = cfg["mechanics.linkage_stiffness"]
-    m_r, m_s = cfg["mechanics.rammer_mass"], cfg["ammunition.projectile_mass"]
-    p_cr = cfg["hydraulics.orifice_transition"]
-    if cfg["motor"] == "rotary":
-        i = cfg["rotary.pinion_radius"]
-        Dm = cfg["rotary.displacement"] / (2 * math.pi)
-        C1, C2 = cfg["rotary.C1"], cfg["rotary.C2"]
-        J = cfg["rotary.rotor_inertia"] + m_r * i * i
-        k_h = Dm * Dm * (1 / C1 + 1 / C2)                   # N·m/rad
-        M = np.diag([J, m_s])
-        K = np.array([[k_h + k * i * i, -k * i], [-k * i, k]])
-        g1 = 1 / math.sqrt(cfg["rotary.R1"] * p_cr)
-        g2 = 1 / math.sqrt(cfg["rotary.R2"] * p_cr)
-        relax = max(g1 / C1, g2 / C2)
-    else:
-        D, d = cfg["linear.piston_diameter"], cfg["linear.rod_diameter"]
-        S1, S2 = math.pi * D * D / 4, math.pi * (D * D - d * d) / 4
-        C1, C2 = cfg["linear.C01"], cfg["linear.C02"]      # smallest capacities
-        k_h = S1 * S1 / C1 + S2 * S2 / C2
-        M = np.diag([m_r, m_s])
-        K = np.array([[k_h + k, -k], [-k, k]])
-        g1 = 1 / math.sqrt(cfg["linear.R1"] * p_cr)
-        g2 = 1 / math.sqrt(cfg["linear.R2"] * p_cr)
-        relax = max((g1 + g2) / C1, g2 / C2)
-    w2 = np.linalg.eigvals(np.linalg.solve(M, K)).real
+    """The limits for ``cfg`` (see the module docstring)."""
+    A = linearised_system(cfg, damped=False)
+    # ẍ = K x on the positions (drive, shell); the chambers are springs: p = (dp/dq)·q
+    K = np.array([[A[1, 0] + A[1, 4] * A[4, 1] + A[1, 5] * A[5, 1], A[1, 2]],
+                  [A[3, 0], A[3, 2]]])
+    w2 = -np.linalg.eigvals(K).real
     f_max = math.sqrt(max(float(w2.max()), 0.0)) / (2 * math.pi)
     dt16 = 1.0 / (math.pi * f_max) if f_max > 0 else math.inf
-    return StepLimits(f_max, dt16, relax, _RK4_REAL_LIMIT / relax)
+    dt_rk4 = _largest_stable_step(np.linalg.eigvals(linearised_system(cfg)))
+    f_p = cfg["source.pulsation_frequency"]
+    amp = cfg["source.pressure_amplitude"]
+    dt_pulse = 1.0 / (STEPS_PER_PULSATION * f_p) if f_p > 0 and amp > 0 else math.inf
+    # half a period of the engaged linkage alone (its kink lands inside a step)
+    m_r, m_s = cfg["mechanics.rammer_mass"], cfg["ammunition.projectile_mass"]
+    if cfg["motor"] == "rotary":
+        i = cfg["rotary.pinion_radius"]
+        m_r = (cfg["rotary.rotor_inertia"] + m_r * i * i) / (i * i)
+    w_link = math.sqrt(cfg["mechanics.linkage_stiffness"] * (1 / m_r + 1 / m_s))
+    half = math.pi / w_link
+    warnings = []
+    dt = cfg["solver.timestep"]
+    if half / STEPS_PER_CONTACT < dt <= half / MIN_STEPS_PER_CONTACT:
+        warnings.append(
+            f"solver.timestep = {dt:g} s resolves the engaged linkage (half-period "
+            f"{half * 1e3:.3g} ms) in only {half / dt:.0f} steps; expect errors of a few %; "
+            f"solver.timestep ≤ {half / STEPS_PER_CONTACT:.2g} s resolves it")
+    return StepLimits(f_max, dt16, dt_rk4, dt_pulse, half / MIN_STEPS_PER_CONTACT,
+                      half / STEPS_PER_CONTACT, tuple(warnings))
 
 
 def check_timestep(cfg: Config) -> StepLimits:
-    """Refuse a step that breaks eq. 16 or the hydraulic relaxation limit."""
+    """Refuse a step that breaks eq. 16, RK4 stability or the pulsation's resolution."""
     lim = step_limits(cfg)
     dt = cfg["solver.timestep"]
     if dt > lim.dt_eq16:
@@ -74,10 +162,20 @@ def check_timestep(cfg: Config) -> StepLimits:
             f"config: solver.timestep = {dt:g} s breaks eq. 16 (Δt ≤ 1/(π f_max), "
             f"f_max = {lim.f_max:.4g} Hz); use solver.timestep ≤ {lim.dt_eq16:.3g} s",
             "solver.timestep")
-    if dt > lim.dt_relax:
+    if dt > lim.dt_rk4:
         raise ConfigError(
-            f"config: solver.timestep = {dt:g} s is unstable for the orifices' laminar core "
-            f"(relaxation {lim.relax_rate:.4g} 1/s); use solver.timestep ≤ {lim.dt_relax:.3g} s "
-            "or a larger hydraulics.orifice_transition",
+            f"config: solver.timestep = {dt:g} s is unstable for RK4 (the stiffest damping or "
+            f"orifice relaxation needs a shorter step); use solver.timestep ≤ {lim.dt_rk4:.3g} s",
             "solver.timestep")
+    if dt > lim.dt_pulsation:
+        raise ConfigError(
+            f"config: solver.timestep = {dt:g} s gives the {cfg['source.pulsation_frequency']:g} "
+            f"Hz source pulsation fewer than {STEPS_PER_PULSATION} steps a period; use "
+            f"solver.timestep ≤ {lim.dt_pulsation:.3g} s", "solver.timestep")
+    if dt > lim.dt_contact:
+        raise ConfigError(
+            f"config: solver.timestep = {dt:g} s does not resolve the engaged linkage "
+            f"({MIN_STEPS_PER_CONTACT * lim.dt_contact * 1e3:.3g} ms half-period, "
+            f"mechanics.linkage_stiffness = {cfg['mechanics.linkage_stiffness']:g} N/m); "
+            f"use solver.timestep ≤ {lim.dt_contact:.3g} s", "solver.timestep")
     return lim

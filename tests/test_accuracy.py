@@ -18,7 +18,18 @@ CASES = {
                                       "mechanics.rammer_weight": False,
                                       "mechanics.elevation_deg": 30.0},
     "linear-stiff-70deg": {"mechanics.linkage_stiffness": 1e6, "mechanics.elevation_deg": 70.0},
+    "linear-damped-2000": {"mechanics.linkage_damping": 2000.0},
+    "linear-very-stiff": {"mechanics.linkage_stiffness": 1e7},
+    "linear-losses": {"hydraulics.loss_Z1": 1e-10, "hydraulics.loss_Z2": 1e-10},
+    "linear-no-clearance-no-friction": {"mechanics.clearance": 0.0,
+                                        "mechanics.tray_friction": 0.0},
+    "linear-minus-5deg-long-ram": {"mechanics.elevation_deg": -5.0,
+                                   "mechanics.ram_length": 1.72},
+    "linear-surging-source-30deg": {"source.pressure_mean": 2e6, "source.pressure_amplitude": 2e6,
+                                    "source.pulsation_frequency": 2.5,
+                                    "mechanics.elevation_deg": 30.0},
     "rotary-default": {"motor": "rotary"},
+    "rotary-instant-distributor": {"motor": "rotary", "rotary.opening_time": 0.0},
     "rotary-60deg": {"motor": "rotary", "mechanics.elevation_deg": 60.0},
     "rotary-soft": {"motor": "rotary", "mechanics.linkage_stiffness": 5e4},
     "rotary-damped-no-weight-30deg": {"motor": "rotary", "mechanics.linkage_damping": 500.0,
@@ -72,14 +83,22 @@ def _openings(r):
     return int(np.sum(pushing[:-1] & ~pushing[1:]))
 
 
+def _events(r):
+    return [d for _, d in r.extra["events"]]
+
+
 def test_the_cases_cover_the_hard_modes(pairs):
     """The comparison is only as good as what the cases exercise."""
-    assert _openings(pairs["rotary-soft"][1]) >= 3          # bounces several times
-    assert _openings(pairs["linear-default"][1]) >= 1       # the flick
-    ref_events = " ".join(d for _, d in pairs["linear-60deg"][1].extra["events"])
-    assert ref_events  # the reference logs its mode switches
-    for name in ("linear-60deg", "rotary-60deg"):
-        assert pairs[name][1].config["mechanics.elevation_deg"] == 60.0
+    assert _openings(pairs["rotary-soft"][1]) >= 3            # bounces several times
+    assert _openings(pairs["linear-default"][1]) >= 1         # the flick
+    # the damped linkage lets go while still compressed (F = max(0, k c + c ċ))
+    assert "linkage releases (damper would pull)" in _events(pairs["linear-damped-2000"][1])
+    # the shell stops, slides back, sticks and slides on again as the source surges
+    surge = _events(pairs["linear-surging-source-30deg"][1])
+    assert surge.count("shell stops") >= 3 and "shell starts sliding backward" in surge
+    assert surge.count("shell starts sliding forward") >= 3
+    # the rammer leaves its back stop against its weight
+    assert "rammer leaves its back stop" in _events(pairs["rotary-60deg"][1])
 
 
 @pytest.mark.parametrize("motor", ["linear", "rotary"])

@@ -51,7 +51,8 @@ def test_trial_with_config_file_override_and_thinning(tmp_path):
     assert s["config"]["mechanics"]["elevation_deg"] == 45.0
     assert s["config"]["mechanics"]["tray_friction"] == 0.2
     lines = (out / "timeseries.csv").read_text().splitlines()
-    assert len(lines) - 1 == -(-s["steps"] // 10)
+    # every 10th step, and the last one
+    assert len(lines) - 1 == -(-s["steps"] // 10) + (1 if (s["steps"] - 1) % 10 else 0)
     assert not (out / "ram.png").exists()
 
 
@@ -133,3 +134,31 @@ def test_keys_lists_every_parameter():
 
     for param in PARAMS:
         assert param.key in p.stdout
+
+
+def test_every_keeps_the_last_sample(tmp_path):
+    out = tmp_path / "thin"
+    assert main(["trial", "--every", "7", "--no-plot", "-q", "--out", str(out)]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    rows = list(csv.DictReader(open(out / "timeseries.csv")))
+    assert float(rows[-1]["t"]) == pytest.approx((s["steps"] - 1) * 1e-4)
+
+
+def test_output_that_cannot_be_written_is_refused_before_the_run(tmp_path):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("x")
+    for out in (blocker, blocker / "sub"):
+        p = _cli("trial", "-q", "--out", str(out))
+        assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1
+        assert "not a folder" in p.stderr
+    p = _cli("compare", "-q", "--out", str(blocker))
+    assert p.returncode == 2 and "not a folder" in p.stderr
+
+
+def test_a_failed_write_leaves_the_folder_as_it_was(tmp_path):
+    out = tmp_path / "run"
+    (out / "ram.png").mkdir(parents=True)   # something in the way of one file
+    p = _cli("trial", "-q", "--out", str(out))
+    assert p.returncode == 2 and "cannot write" in p.stderr
+    assert len(p.stderr.strip().splitlines()) == 1
+    assert sorted(f.name for f in out.iterdir()) == ["ram.png"]

@@ -166,3 +166,32 @@ def test_rotary_reflected_inertia(inertia, radius):
     J = inertia + cfg["mechanics.rammer_mass"] * radius**2
     assert d.qacc[h.rotor_dof] == pytest.approx(torque / J, rel=1e-3)
     assert d.qacc[h.rammer_dof] == pytest.approx(radius * torque / J, rel=1e-3)
+
+
+@pytest.mark.parametrize("elevation", [0.0, 5.0, 8.0])
+def test_friction_alone_holds_a_shell_on_a_gentle_slope(elevation):
+    """Off the retainer, with tan j < f: Coulomb friction must hold, not creep."""
+    cfg, m, d, h = _model(mechanics__elevation_deg=elevation)
+    assert math.tan(math.radians(elevation)) < cfg["mechanics.tray_friction"]
+    d.qpos[h.shell_qpos] = 0.5
+    d.qpos[h.rammer_qpos] = 0.0
+    x0 = d.qpos[h.shell_qpos]
+    for _ in range(10000):  # 1 s
+        mujoco.mj_step(m, d)
+    assert abs(d.qpos[h.shell_qpos] - x0) < 1e-4
+
+
+def test_a_simulation_object_runs_the_same_ram_twice():
+    from rammer_mj import Simulation
+
+    sim = Simulation(load_config(overrides={"mechanics.linkage_damping": 5000.0}))
+    a, b = sim.run(), sim.run()
+    assert a.summary["t_ram"] == b.summary["t_ram"]
+    assert np.array_equal(a["v_shell"], b["v_shell"])
+
+
+def test_offload_leaves_the_shell_alone_even_with_a_linkage_damper():
+    r = run_trial(load_config(overrides={"mechanics.linkage_damping": 5000.0}), offload=True)
+    assert r.summary["reason"] == "stroke stop"
+    assert np.abs(r["x_shell"]).max() < 1e-9
+    assert r["force_link"].max() == 0.0
