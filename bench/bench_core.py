@@ -1,6 +1,6 @@
 """Speed of a ram: bare mj_step, the coupled trial, the reference solver — one process.
 
-    python bench/bench_core.py [--repeat 3] [--motor linear rotary]
+    python bench/bench_core.py [--repeat 10] [--motor linear rotary]
 
 Prints, per motor, the seconds of (a) bare ``mj_step`` of the compiled model
 with a constant control (the ram's mean drive), for as many steps as the ram
@@ -55,10 +55,13 @@ def bench(motor: str, repeat: int) -> None:
             ctrl[0] = u
             step(model, data)
 
-    t_a, _ = best(bare, repeat)
-    t_r, _ = best(replay, repeat)
-    t_b, _ = best(lambda: run_trial(cfg), repeat)
-    t_c, _ = best(lambda: run_trial(cfg, engine="reference"), max(1, repeat // 2))
+    # interleaved, best of each: a slow moment of the machine hits all alike
+    t_a = t_r = t_b = float("inf")
+    for _ in range(repeat):
+        t_a = min(t_a, best(bare, 1)[0])
+        t_r = min(t_r, best(replay, 1)[0])
+        t_b = min(t_b, best(lambda: run_trial(cfg), 1)[0])
+    t_c, _ = best(lambda: run_trial(cfg, engine="reference"), max(1, repeat // 3))
     print(f"{motor:7s} steps {steps:6d} (dt {cfg['solver.timestep']:g} s, "
           f"{model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4 and 'RK4' or 'other'})")
     print(f"  (a) bare mj_step      {t_a:8.4f} s  {t_a / steps * 1e6:6.2f} µs/step "
@@ -74,7 +77,7 @@ def bench(motor: str, repeat: int) -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--repeat", type=int, default=10)
     ap.add_argument("--motor", nargs="+", default=["linear", "rotary"],
                     choices=["linear", "rotary"])
     args = ap.parse_args()

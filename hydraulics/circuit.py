@@ -23,17 +23,23 @@ __all__ = ["Circuit", "LinearCircuit", "RotaryCircuit"]
 class Circuit:
     """Common stepping for both motors.
 
-    Subclasses define ``rates(t, pos, vel, p1, p2) -> (dp1, dp2, q_supply, qa, qb)``
-    and ``drive(p1, p2)`` (force in N, or torque in N·m for the rotary motor).
+    Subclasses define ``_fused_rates()``, returning
+    ``rates(t, pos, vel, p1, p2) -> (dp1, dp2, q_supply, qa, qb)``, and the
+    drive coefficients ``D1``, ``D2``: the drive is D1·p1 − D2·p2, a force in N
+    (eq. 9: S1, S2) or a torque in N·m (eq. 23: D_m, D_m).
 
-    State after :meth:`step`: ``p1``, ``p2`` at the end of the step; the flows
-    ``q_supply``, ``qa``, ``qb`` at its start; ``cavitation``: a pressure has
-    been held at the vapour floor.
+    Two ways to step: :meth:`step` (a method that keeps the attributes
+    current), or the fast closure ``advance`` with a :meth:`sync` at the end,
+    which the simulation uses once per MuJoCo step.  State: ``p1``, ``p2`` at
+    the end of the last step; the flows ``q_supply``, ``qa``, ``qb`` at its
+    start; ``cavitation``: a pressure has been held at the vapour floor.
     """
 
     chamber1: Chamber
     chamber2: Chamber
     source: PulsatingSource
+    D1: float
+    D2: float
 
     def __init__(self) -> None:
         self.rates = self._fused_rates()
@@ -47,58 +53,79 @@ class Circuit:
         self.qa = 0.0
         self.qb = 0.0
         self.cavitation = False
+        self.advance, self.sync = self._stepper()
 
     def _fused_rates(self):  # pragma: no cover - abstract
         """Return ``rates(t, pos, vel, p1, p2) -> (dp1, dp2, q_supply, qa, qb)``."""
         raise NotImplementedError
 
-    def drive(self, p1: float, p2: float) -> float:  # pragma: no cover - abstract
-        raise NotImplementedError
+    def drive(self, p1, p2):
+        """The drive force (torque) D1·p1 − D2·p2; works on arrays too."""
+        return self.D1 * p1 - self.D2 * p2
 
     def step(self, t: float, dt: float, pos: float, vel: float, acc: float = 0.0) -> float:
         """Advance the pressures from t to t + dt; return the mean drive over the step."""
+        force = self.advance(t, dt, pos, vel, acc)[0]
+        self.sync()
+        return force
+
+    def _stepper(self):
+        """``advance(t, dt, pos, vel, acc) -> (mean drive, p1, p2, q_supply)`` and ``sync()``.
+
+        ``advance`` integrates the pressures over [t, t + dt] with classical RK4
+        (pressures floored at each stage) and returns the step-mean drive by
+        Simpson's rule on the stage pressures (the drive is linear in p),
+        with p1, p2 and the supply flow at the step's start, for recording.
+        Its state lives in the closure; ``sync()`` writes it back to the object.
+        """
         rates = self.rates
         pv1, pv2 = self.chamber1.p_vap, self.chamber2.p_vap
-        h = 0.5 * dt
-        p1, p2 = self.p1, self.p2
-        pos_h = pos + vel * h + 0.5 * acc * h * h
-        vel_h = vel + acc * h
-        th = t + h
+        D1, D2 = self.D1, self.D2
+        p1, p2, cav = self.p1, self.p2, self.cavitation
+        qs = qa = qb = 0.0
 
-        a1, b1, qs, qa, qb = rates(t, pos, vel, p1, p2)
-        p1b, p2b = p1 + h * a1, p2 + h * b1
-        if p1b < pv1:
-            p1b = pv1
-        if p2b < pv2:
-            p2b = pv2
-        a2, b2, _, _, _ = rates(th, pos_h, vel_h, p1b, p2b)
-        p1c, p2c = p1 + h * a2, p2 + h * b2
-        if p1c < pv1:
-            p1c = pv1
-        if p2c < pv2:
-            p2c = pv2
-        a3, b3, _, _, _ = rates(th, pos_h, vel_h, p1c, p2c)
-        p1d, p2d = p1 + dt * a3, p2 + dt * b3
-        if p1d < pv1:
-            p1d = pv1
-        if p2d < pv2:
-            p2d = pv2
-        a4, b4, _, _, _ = rates(t + dt, pos + vel * dt + 0.5 * acc * dt * dt, vel + acc * dt,
-                                p1d, p2d)
+        def advance(t, dt, pos, vel, acc):
+            nonlocal p1, p2, cav, qs, qa, qb
+            h = 0.5 * dt
+            pos_h = pos + vel * h + 0.5 * acc * h * h
+            vel_h = vel + acc * h
+            th = t + h
+            a1, b1, qs, qa, qb = rates(t, pos, vel, p1, p2)
+            p1b, p2b = p1 + h * a1, p2 + h * b1
+            if p1b < pv1:
+                p1b = pv1
+            if p2b < pv2:
+                p2b = pv2
+            a2, b2, _, _, _ = rates(th, pos_h, vel_h, p1b, p2b)
+            p1c, p2c = p1 + h * a2, p2 + h * b2
+            if p1c < pv1:
+                p1c = pv1
+            if p2c < pv2:
+                p2c = pv2
+            a3, b3, _, _, _ = rates(th, pos_h, vel_h, p1c, p2c)
+            p1d, p2d = p1 + dt * a3, p2 + dt * b3
+            if p1d < pv1:
+                p1d = pv1
+            if p2d < pv2:
+                p2d = pv2
+            a4, b4, _, _, _ = rates(t + dt, pos + vel * dt + 0.5 * acc * dt * dt,
+                                    vel + acc * dt, p1d, p2d)
+            n1 = p1 + dt * (a1 + 2.0 * (a2 + a3) + a4) / 6.0
+            n2 = p2 + dt * (b1 + 2.0 * (b2 + b3) + b4) / 6.0
+            if n1 <= pv1:
+                n1, cav = pv1, True
+            if n2 <= pv2:
+                n2, cav = pv2, True
+            force = (D1 * (p1 + 2.0 * (p1b + p1c) + n1) - D2 * (p2 + 2.0 * (p2b + p2c) + n2)) / 6.0
+            start1, start2 = p1, p2
+            p1, p2 = n1, n2
+            return force, start1, start2, qs
 
-        n1 = p1 + dt * (a1 + 2.0 * (a2 + a3) + a4) / 6.0
-        n2 = p2 + dt * (b1 + 2.0 * (b2 + b3) + b4) / 6.0
-        cav = False
-        if n1 <= pv1:
-            n1, cav = pv1, True
-        if n2 <= pv2:
-            n2, cav = pv2, True
-        if cav:
-            self.cavitation = True
-        self.p1, self.p2 = n1, n2
-        self.q_supply, self.qa, self.qb = qs, qa, qb
-        # Simpson's rule on the stage pressures: the drive is linear in p.
-        return self.drive((p1 + 2.0 * (p1b + p1c) + n1) / 6.0, (p2 + 2.0 * (p2b + p2c) + n2) / 6.0)
+        def sync():
+            self.p1, self.p2, self.cavitation = p1, p2, cav
+            self.q_supply, self.qa, self.qb = qs, qa, qb
+
+        return advance, sync
 
 
 class LinearCircuit(Circuit):
@@ -117,6 +144,7 @@ class LinearCircuit(Circuit):
             raise ValueError("need 0 < rod_diameter < piston_diameter")
         self.S1 = math.pi * piston_diameter ** 2 / 4.0                       # eq. 9
         self.S2 = math.pi * (piston_diameter ** 2 - rod_diameter ** 2) / 4.0  # eq. 9
+        self.D1, self.D2 = self.S1, self.S2    # F_RAM = p1 S1 − p2 S2 (eq. 9)
         self.stroke = stroke
         self.source = source
         self.orifice1 = Orifice(R1, p_cr)
@@ -178,10 +206,6 @@ class LinearCircuit(Circuit):
 
         return rates
 
-    def drive(self, p1: float, p2: float) -> float:
-        """F_RAM = p1 S1 − p2 S2 (eq. 9)."""
-        return p1 * self.S1 - p2 * self.S2
-
 
 class RotaryCircuit(Circuit):
     """The rotary motor behind a three-position distributor (MODEL.md §3b).
@@ -194,6 +218,7 @@ class RotaryCircuit(Circuit):
                  distributor: Distributor, source: PulsatingSource, p_cr: float,
                  p_vap: float, tank_pressure: float = 0.0, Z1: float = 0.0, Z2: float = 0.0):
         self.Dm = displacement / (2.0 * math.pi)   # eq. 23: V_G / 2π
+        self.D1 = self.D2 = self.Dm                # M_T = D_m (p1 − p2) (eq. 23)
         self.distributor = distributor
         self.source = source
         self.p_cr = p_cr
@@ -242,7 +267,3 @@ class RotaryCircuit(Circuit):
             return dp1, dp2, q_1, q_1, q_2
 
         return rates
-
-    def drive(self, p1: float, p2: float) -> float:
-        """M_T = (V_G / 2π)(p1 − p2) (eq. 23)."""
-        return self.Dm * (p1 - p2)

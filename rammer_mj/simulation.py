@@ -102,18 +102,15 @@ class Simulation:
         iv_r, iv_s = hd.rammer_dof, hd.shell_dof
         idrive_q = hd.rotor_qpos if self.rotary else ir
         idrive_v = hd.rotor_dof if self.rotary else iv_r
-        step = circuit.step
+        advance = circuit.advance
         mj_step = mujoco.mj_step
         switch_link = c_link > 0.0 and not offload
 
         n_max = int(math.floor(t_max / dt + 1e-9))
         rec_q: list[list[float]] = []
         rec_v: list[list[float]] = []
-        rec_p1: list[float] = []
-        rec_p2: list[float] = []
-        rec_qs: list[float] = []
-        add_q, add_v = rec_q.append, rec_v.append
-        add_p1, add_p2, add_qs = rec_p1.append, rec_p2.append, rec_qs.append
+        rec_h: list[tuple[float, float, float, float]] = []   # (drive, p1, p2, q_supply)
+        add_q, add_v, add_h = rec_q.append, rec_v.append, rec_h.append
 
         drive_v_prev = 0.0
         t_engage = None
@@ -134,11 +131,10 @@ class Simulation:
             t = n * dt
             add_q(q)
             add_v(v)
-            add_p1(circuit.p1)
-            add_p2(circuit.p2)
             vd = v[idrive_v]
-            ctrl[0] = step(t, dt, q[idrive_q], vd, (vd - drive_v_prev) / dt if n else 0.0)
-            add_qs(circuit.q_supply)
+            hyd = advance(t, dt, q[idrive_q], vd, (vd - drive_v_prev) / dt if n else 0.0)
+            ctrl[0] = hyd[0]
+            add_h(hyd)
             drive_v_prev = vd
             if switch_link:
                 # F_link = max(0, k c + c_RAM ċ) for c > 0 (MODEL.md §2): the tendon's
@@ -170,6 +166,9 @@ class Simulation:
             elif xs > arm_line:
                 arm_line, fall_line = math.inf, FALL_FIRE
             if n % _CHECK_EVERY == 0 and not ended:
+                if progress is not None and n >= next_report:
+                    progress(n * dt, t_max)
+                    next_report += _CHUNK
                 vs, xr, vr = v[iv_s], q[ir], v[iv_r]
                 if xr >= h - 1e-4:
                     front_stop = True
@@ -183,9 +182,7 @@ class Simulation:
                         reason, ended = "stalled", True
                 else:
                     rest_since = None
-            if progress is not None and n >= next_report:
-                progress(n * dt, t_max)
-                next_report += _CHUNK
+        circuit.sync()
         if progress is not None:
             progress(n * dt, t_max)
         if reason == "duration exceeded" and t_engage is None and not offload:
@@ -204,9 +201,9 @@ class Simulation:
             v_s_end = (1 - s) * vs0 + s * v[iv_s]
             v_r_end = (1 - s) * rec_v[-1][iv_r] + s * v[iv_r]
             t_end = t_ram
-        p1 = np.asarray(rec_p1)
-        p2 = np.asarray(rec_p2)
-        drive = circuit.drive(p1, p2) / i_r
+        hyd_arr = np.asarray(rec_h).reshape(-1, 4)
+        p1, p2 = hyd_arr[:, 1], hyd_arr[:, 2]
+        drive = circuit.drive(p1, p2) / i_r   # at the step starts, like the pressures
         x_r, x_s = qarr[:, ir], qarr[:, is_]
         v_r, v_s = varr[:, iv_r], varr[:, iv_s]
         comp = x_r - x_s - dx
@@ -223,7 +220,7 @@ class Simulation:
             "p2": p2,
             "force_ram": drive,
             "force_link": f_link,
-            "q_supply": np.asarray(rec_qs),
+            "q_supply": hyd_arr[:, 3],
         }
         if self.rotary:
             series["phi"] = qarr[:, hd.rotor_qpos]

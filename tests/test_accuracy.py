@@ -9,50 +9,7 @@ import numpy as np
 import pytest
 
 from rammer_mj import load_config, run_trial
-
-CASES = {
-    "linear-default": {},
-    "linear-60deg": {"mechanics.elevation_deg": 60.0},
-    "linear-soft-rough": {"mechanics.linkage_stiffness": 5e4, "mechanics.tray_friction": 0.25},
-    "linear-damped-no-weight-30deg": {"mechanics.linkage_damping": 500.0,
-                                      "mechanics.rammer_weight": False,
-                                      "mechanics.elevation_deg": 30.0},
-    "linear-stiff-70deg": {"mechanics.linkage_stiffness": 1e6, "mechanics.elevation_deg": 70.0},
-    "linear-damped-2000": {"mechanics.linkage_damping": 2000.0},
-    "linear-very-stiff": {"mechanics.linkage_stiffness": 1e7},
-    "linear-losses": {"hydraulics.loss_Z1": 1e-10, "hydraulics.loss_Z2": 1e-10},
-    "linear-no-clearance-no-friction": {"mechanics.clearance": 0.0,
-                                        "mechanics.tray_friction": 0.0},
-    "linear-minus-5deg-long-ram": {"mechanics.elevation_deg": -5.0,
-                                   "mechanics.ram_length": 1.72},
-    "linear-surging-source-30deg": {"source.pressure_mean": 2e6, "source.pressure_amplitude": 2e6,
-                                    "source.pulsation_frequency": 2.5,
-                                    "mechanics.elevation_deg": 30.0},
-    "rotary-default": {"motor": "rotary"},
-    "rotary-instant-distributor": {"motor": "rotary", "rotary.opening_time": 0.0},
-    "rotary-60deg": {"motor": "rotary", "mechanics.elevation_deg": 60.0},
-    "rotary-soft": {"motor": "rotary", "mechanics.linkage_stiffness": 5e4},
-    "rotary-damped-no-weight-30deg": {"motor": "rotary", "mechanics.linkage_damping": 500.0,
-                                      "mechanics.rammer_weight": False,
-                                      "mechanics.elevation_deg": 30.0},
-}
-
-
-def _errors(a, b):
-    n = min(len(a["t"]), len(b["t"]))
-    assert abs(len(a["t"]) - len(b["t"])) <= 1
-    assert np.allclose(a["t"][:n], b["t"][:n])
-    v_pk = np.abs(b["v_shell"]).max()
-    p_pk = max(b["p1"].max(), b["p2"].max())
-    return {
-        "v_shell": np.abs(a["v_shell"][:n] - b["v_shell"][:n]).max() / v_pk,
-        "v_rammer": np.abs(a["v_rammer"][:n] - b["v_rammer"][:n]).max() / v_pk,
-        "p": max(np.abs(a["p1"][:n] - b["p1"][:n]).max(),
-                 np.abs(a["p2"][:n] - b["p2"][:n]).max()) / p_pk,
-        "t_ram": abs(a.summary["t_ram"] - b.summary["t_ram"]),
-        "v_end": abs(a.summary["v_shell_end"] / b.summary["v_shell_end"] - 1),
-    }
-
+from rammer_mj.validation import BOUNDS, CASES, engine_errors
 
 @pytest.fixture(scope="module")
 def pairs():
@@ -68,12 +25,10 @@ def test_mujoco_matches_the_reference(pairs, name):
     a, b = pairs[name]
     assert a.rammed and b.rammed
     assert a.summary["verdict"] == b.summary["verdict"]
-    e = _errors(a, b)
-    assert e["v_shell"] <= 0.01, e
-    assert e["v_rammer"] <= 0.02, e
-    assert e["p"] <= 0.02, e
-    assert e["t_ram"] <= 2e-3, e
-    assert e["v_end"] <= 0.01, e
+    e = engine_errors(a, b)
+    assert set(e) == set(BOUNDS)
+    for key, bound in BOUNDS.items():
+        assert e[key] <= bound, (key, e)
     assert a.summary["t_engage"] == pytest.approx(b.summary["t_engage"], abs=2e-4)
 
 

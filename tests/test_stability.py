@@ -69,12 +69,14 @@ def test_a_barely_resolved_linkage_runs_with_a_warning():
 
 
 @pytest.mark.parametrize("factor,stable", [(0.9, True), (1.6, False)])
-def test_the_rk4_limit_is_where_the_simulation_really_blows_up(monkeypatch, factor, stable):
+def test_the_rk4_limit_is_where_the_simulation_really_blows_up(monkeypatch, tmp_path, factor,
+                                                              stable):
     """Stiff motor damping b_D: below the computed limit the ram is right, above it diverges."""
     cfg = load_config(overrides={"linear.damping": 3e5})
     dt = factor * step_limits(cfg).dt_rk4
     cfg = cfg.replace({"solver.timestep": dt, "solver.duration": 0.3})
     monkeypatch.setattr(sim_mod, "check_timestep", step_limits)  # let it try
+    monkeypatch.chdir(tmp_path)  # MuJoCo logs its instability warning to MUJOCO_LOG.TXT
     r = sim_mod.Simulation(cfg).run()
     finite = np.all(np.isfinite(r["v_rammer"]))
     tame = finite and np.abs(r["v_rammer"]).max() < 10.0
