@@ -16,6 +16,7 @@ from .model import MODEL_PATH, build_model, build_spec
 from .results import COLUMNS, TABLE1_SEPARATE_PROJECTILE, TrialResult, verdict
 from .simulation import REASONS, Simulation, run_trial
 from .stability import check_timestep, step_limits
+from .sweep import sweep  # noqa: E402 - the function; the module stays importable by name
 
 __version__ = "0.1.0"
 
@@ -35,5 +36,6 @@ __all__ = [
     "load_config",
     "run_trial",
     "step_limits",
+    "sweep",
     "verdict",
 ]

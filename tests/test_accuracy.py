@@ -11,6 +11,7 @@ import pytest
 from rammer_mj import load_config, run_trial
 from rammer_mj.validation import BOUNDS, CASES, engine_errors
 
+
 @pytest.fixture(scope="module")
 def pairs():
     out = {}

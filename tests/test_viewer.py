@@ -18,11 +18,12 @@ from types import SimpleNamespace
 import mujoco
 import numpy as np
 import pytest
+from conftest import need
 
 import rammer_mj
 from rammer_mj import ConfigError
 
-viser = pytest.importorskip("viser")
+viser = need("viser")
 
 from viewer import plots as vplots  # noqa: E402
 from viewer import scene as vscene  # noqa: E402
