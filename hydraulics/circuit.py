@@ -154,6 +154,122 @@ class LinearCircuit(Circuit):
         self.chamber2 = Chamber(C02, compressibility * self.S2, stroke, -1.0, Z2, p_vap)
         super().__init__()
 
+    def _stepper(self):
+        """Circuit._stepper with eqs. 10–15 written out in each RK4 stage.
+
+        The linear motor is the cheaper MuJoCo model, so the hydraulics weigh
+        more against it: calling ``rates`` four times a step cost 6 % of a
+        trial's instructions (callgrind), which put the trial over 1.5× bare
+        MuJoCo.  Same arithmetic in the same order as the generic stepper on
+        ``rates``; a test holds the two equal to the last bit.
+        """
+        src, o1, o2, c1, c2 = self.source, self.orifice1, self.orifice2, self.chamber1, \
+            self.chamber2
+        p_mean, p_amp, w = src.p_mean, src.p_amp, 2.0 * math.pi * src.frequency
+        k1, k2 = 1.0 / math.sqrt(o1.R), 1.0 / math.sqrt(o2.R)
+        pcr2 = o1.p_cr * o1.p_cr
+        S1, S2 = self.S1, self.S2
+        C01, bl1, C02, bl2, hs = c1.C0, c1.bLS, c2.C0, c2.bLS, c2.l0
+        Z1, Z2, pv1, pv2 = c1.Z, c2.Z, c1.p_vap, c2.p_vap
+        sqrt, sin = math.sqrt, math.sin
+        p1, p2, cav = self.p1, self.p2, self.cavitation
+        qs = qa = qb = 0.0
+
+        def advance(t, dt, x, v, acc):
+            nonlocal p1, p2, cav, qs, qa, qb
+            h = 0.5 * dt
+            xh, vh = x + v * h + 0.5 * acc * h * h, v + acc * h
+            x1, v1 = x + v * dt + 0.5 * acc * dt * dt, v + acc * dt
+            g_h = p_mean + p_amp * sin(w * (t + h))                   # eq. 15, mid-step
+            C1h = C01 + bl1 * xh
+            C1h = C1h if C1h > C01 else C01
+            C2h = C02 + bl2 * (hs - xh)
+            C2h = C2h if C2h > C02 else C02
+            # stage 1 at t (its flows are the step's record)
+            C1 = C01 + bl1 * x
+            C1 = C1 if C1 > C01 else C01
+            C2 = C02 + bl2 * (hs - x)
+            C2 = C2 if C2 > C02 else C02
+            d = p_mean + p_amp * sin(w * t) - p1
+            qs = k1 * d / sqrt(sqrt(d * d + pcr2))                    # eq. 13
+            d = p2 - p1
+            qb = k2 * d / sqrt(sqrt(d * d + pcr2))                    # eq. 14
+            qa = qs + qb                                              # eq. 12
+            a1 = (qa - S1 * v - Z1 * p1) / C1                         # eq. 10
+            b1 = (S2 * v - qb - Z2 * p2) / C2                         # eq. 11
+            if p1 <= pv1 and a1 < 0.0:
+                a1 = 0.0
+            if p2 <= pv2 and b1 < 0.0:
+                b1 = 0.0
+            p1b, p2b = p1 + h * a1, p2 + h * b1
+            if p1b < pv1:
+                p1b = pv1
+            if p2b < pv2:
+                p2b = pv2
+            # stage 2 at t + h
+            d = g_h - p1b
+            q_g = k1 * d / sqrt(sqrt(d * d + pcr2))
+            d = p2b - p1b
+            q_2 = k2 * d / sqrt(sqrt(d * d + pcr2))
+            a2 = (q_g + q_2 - S1 * vh - Z1 * p1b) / C1h
+            b2 = (S2 * vh - q_2 - Z2 * p2b) / C2h
+            if p1b <= pv1 and a2 < 0.0:
+                a2 = 0.0
+            if p2b <= pv2 and b2 < 0.0:
+                b2 = 0.0
+            p1c, p2c = p1 + h * a2, p2 + h * b2
+            if p1c < pv1:
+                p1c = pv1
+            if p2c < pv2:
+                p2c = pv2
+            # stage 3 at t + h
+            d = g_h - p1c
+            q_g = k1 * d / sqrt(sqrt(d * d + pcr2))
+            d = p2c - p1c
+            q_2 = k2 * d / sqrt(sqrt(d * d + pcr2))
+            a3 = (q_g + q_2 - S1 * vh - Z1 * p1c) / C1h
+            b3 = (S2 * vh - q_2 - Z2 * p2c) / C2h
+            if p1c <= pv1 and a3 < 0.0:
+                a3 = 0.0
+            if p2c <= pv2 and b3 < 0.0:
+                b3 = 0.0
+            p1d, p2d = p1 + dt * a3, p2 + dt * b3
+            if p1d < pv1:
+                p1d = pv1
+            if p2d < pv2:
+                p2d = pv2
+            # stage 4 at t + dt
+            C1 = C01 + bl1 * x1
+            C1 = C1 if C1 > C01 else C01
+            C2 = C02 + bl2 * (hs - x1)
+            C2 = C2 if C2 > C02 else C02
+            d = p_mean + p_amp * sin(w * (t + dt)) - p1d
+            q_g = k1 * d / sqrt(sqrt(d * d + pcr2))
+            d = p2d - p1d
+            q_2 = k2 * d / sqrt(sqrt(d * d + pcr2))
+            a4 = (q_g + q_2 - S1 * v1 - Z1 * p1d) / C1
+            b4 = (S2 * v1 - q_2 - Z2 * p2d) / C2
+            if p1d <= pv1 and a4 < 0.0:
+                a4 = 0.0
+            if p2d <= pv2 and b4 < 0.0:
+                b4 = 0.0
+            n1 = p1 + dt * (a1 + 2.0 * (a2 + a3) + a4) / 6.0
+            n2 = p2 + dt * (b1 + 2.0 * (b2 + b3) + b4) / 6.0
+            if n1 <= pv1:
+                n1, cav = pv1, True
+            if n2 <= pv2:
+                n2, cav = pv2, True
+            force = (S1 * (p1 + 2.0 * (p1b + p1c) + n1) - S2 * (p2 + 2.0 * (p2b + p2c) + n2)) / 6.0
+            start1, start2 = p1, p2
+            p1, p2 = n1, n2
+            return force, start1, start2, qs
+
+        def sync():
+            self.p1, self.p2, self.cavitation = p1, p2, cav
+            self.q_supply, self.qa, self.qb = qs, qa, qb
+
+        return advance, sync
+
     @classmethod
     def from_config(cls, cfg) -> LinearCircuit:
         return cls(

@@ -192,3 +192,25 @@ def test_fused_circuit_equations_are_the_parts_composed():
         expect = (rot.chamber1.rate(p1, q1 - rot.Dm * w, 0.0),
                   rot.chamber2.rate(p2, rot.Dm * w - q2, 0.0), q1, q1, q2)
         assert rot.rates(t * 0.08, 0.0, w, p1, p2) == pytest.approx(expect, rel=1e-9, abs=1e-30)
+
+
+def test_the_linear_fast_stepper_is_the_generic_rk4_on_the_equations():
+    """LinearCircuit's written-out RK4 gives exactly what Circuit's RK4 on rates() gives."""
+    from hydraulics import Circuit
+
+    rng = np.random.default_rng(3)
+    for over in ({}, {"hydraulics.loss_Z1": 1e-10, "hydraulics.loss_Z2": 3e-11},
+                 {"source.pressure_mean": 2e5, "source.pressure_amplitude": 2e5}):
+        fast = LinearCircuit.from_config(load_config(overrides=over))
+        slow = LinearCircuit.from_config(load_config(overrides=over))
+        slow.advance, slow.sync = Circuit._stepper(slow)
+        t, x, v = 0.0, 0.0, 0.0
+        for _ in range(3000):
+            acc = rng.uniform(-150, 250)  # drifts up to the speed clamp
+            assert fast.advance(t, 1e-4, x, v, acc) == slow.advance(t, 1e-4, x, v, acc)
+            t, x, v = t + 1e-4, min(max(x + v * 1e-4, -1e-6), 1.8), min(max(v + acc * 1e-4, -3), 4)
+        fast.sync()
+        slow.sync()
+        assert (fast.p1, fast.p2, fast.cavitation, fast.qa) == (slow.p1, slow.p2,
+                                                                 slow.cavitation, slow.qa)
+    assert fast.cavitation  # the low-pressure case reached the vapour floor
