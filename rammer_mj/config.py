@@ -86,8 +86,8 @@ PARAMS: tuple[Param, ...] = (
           "include the rammer's own weight along the tray (false reproduces eq. 8)"),
     _f("mechanics.ram_length", 1.65, "m", "assumed", "shell travel to the end position L_ram",
        0, 100, lo_open=True),
-    _f("source.pressure_mean", 3.9e6, "Pa", "paper", "mean source pressure p_mean", 0, 1e8,
-       lo_open=True),
+    # below 10 kPa is no hydraulic drive; more likely MPa typed for Pa
+    _f("source.pressure_mean", 3.9e6, "Pa", "paper", "mean source pressure p_mean", 1e4, 1e8),
     _f("source.pressure_amplitude", 0.2e6, "Pa", "paper", "source pulsation amplitude", 0, 1e8),
     _f("source.pulsation_frequency", 15.0, "Hz", "paper", "source pulsation frequency f_p", 0, 1e4),
     _f("linear.piston_diameter", 0.050, "m", "assumed", "piston diameter D", 0, 1, lo_open=True),
@@ -193,8 +193,22 @@ def _coerce(param: Param, value: Any) -> Any:
         or (param.hi is not None and (x > param.hi or (param.hi_open and x == param.hi)))
     )
     if bad:
-        raise ConfigError(f"config: {key} = {x:g} is out of range; {fix}", key)
+        raise ConfigError(f"config: {key} = {x:g} is out of range; {fix}{_unit_hint(param, x)}",
+                          key)
     return x
+
+
+def _unit_hint(param: Param, x: float) -> str:
+    """A likely slip between people's units and SI (mm for m, MPa for Pa)."""
+    def fits(y: float) -> bool:
+        return (param.lo is None or y > param.lo or (y == param.lo and not param.lo_open)) and \
+            (param.hi is None or y < param.hi or (y == param.hi and not param.hi_open))
+
+    if param.unit == "m" and fits(x / 1000):
+        return f" (values are in metres: {x:g} mm is {x / 1000:g})"
+    if param.unit == "Pa" and fits(x * 1e6):
+        return f" (values are in pascals: {x:g} MPa is {x * 1e6:g})"
+    return ""
 
 
 def _cross_check(v: Mapping[str, Any]) -> None:

@@ -80,6 +80,9 @@ BAD = [
     (["--set", "mechanics.linkage_stiffness=1e8", "--set", "solver.timestep=0.001"], "eq. 16"),
     (["--set", "solver.timestep=0.002"], "solver.timestep"),
     (["--set", "noequals"], "KEY=VALUE"),
+    # people's units typed for SI ones: caught, and the slip named
+    (["--set", "mechanics.clearance=20"], "20 mm is 0.02"),
+    (["--set", "source.pressure_mean=3.9"], "3.9 MPa is 3.9e+06"),
     (["--config", "does-not-exist.toml"], "no such file"),
     (["--bogus-flag"], "unrecognized"),
     (["--engine", "abaqus"], "invalid choice"),
