@@ -86,7 +86,7 @@ def format_summary(s: dict[str, Any]) -> str:
         lines.append(f"  shell velocity     {s['v_shell_end']:.3f} m/s at the end position "
                      f"(rammer {s['v_rammer_end']:.3f} m/s)")
         lo_hi = "0.3–3 m/s"
-        words = {"within": f"within Table 1 ({lo_hi}, separate-loading projectile)",
+        words = {"within": f"in Table 1's range ({lo_hi}, separate-loading projectile)",
                  "below": f"BELOW Table 1 ({lo_hi}): the shell may fall back",
                  "above": f"ABOVE Table 1 ({lo_hi}): too hard a ram"}
         lines.append(f"  verdict            {s['verdict']}: {words[s['verdict']]}")
@@ -131,7 +131,9 @@ def cmd_trial(args: argparse.Namespace) -> int:
 def cmd_keys(args: argparse.Namespace) -> int:
     for p in PARAMS:
         unit = f" [{p.unit}]" if p.unit else ""
-        print(f"{p.key:34s} = {p.default!r:>10}{unit:14s} {p.source:10s} {p.doc}")
+        default = p.default if isinstance(p.default, (bool, str)) else f"{p.default:g}"
+        print(f"{p.key:34s} = {default!s:>10}{unit:14s} {p.source:10s} {p.doc}; "
+              f"{p.range_text()}")
     return 0
 
 

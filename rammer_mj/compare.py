@@ -187,8 +187,9 @@ def _elevation(text: str) -> float:
     try:
         return float(text)
     except ValueError:
-        raise ConfigError(f"--elevation {text!r} is not a number; give degrees, "
-                          "e.g. --elevation 0 30 60") from None
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not a number of degrees; give them apart, e.g. --elevation 0 30 60"
+        ) from None
 
 
 def register(sub) -> None:

@@ -212,6 +212,25 @@ def _jsonable(obj: Any) -> Any:
     return obj
 
 
+# A linkage compressed further than this is no flexible linkage but a rammer
+# head deep inside the shell: a sign of a stiffness typed in kN/m for N/m.
+PLAUSIBLE_COMPRESSION = 0.05  # m
+
+
+def _plausibility(config: Config, series: dict[str, np.ndarray], window) -> list[str]:
+    """Warnings for a result that the model computes but a device would not do."""
+    out = []
+    comp = series["x_rammer"][window] - series["x_shell"][window] - config["mechanics.clearance"]
+    c_max = float(comp.max()) if comp.size else 0.0
+    if c_max > PLAUSIBLE_COMPRESSION:
+        k = config["mechanics.linkage_stiffness"]
+        out.append(f"the linkage compressed by {c_max * 1e3:.0f} mm (k_RAM = {k:g} N/m): no real "
+                   "linkage does that; check mechanics.linkage_stiffness (in N/m: 200 kN/m is 2e5)")
+    if np.any(series["x_rammer"][window] >= config["linear.stroke"] - 1e-4):
+        out.append("the rammer reached its front stop before the shell reached the end position")
+    return out
+
+
 def make_result(config: Config, engine: str, series: dict[str, np.ndarray], *,
                 rammed: bool, t_ram: float | None, v_shell_end: float | None,
                 v_rammer_end: float | None, t_engage: float | None, reason: str,
@@ -240,6 +259,7 @@ def make_result(config: Config, engine: str, series: dict[str, np.ndarray], *,
     def mean(col: str) -> float:
         return float(np.mean(series[col][steady]))
 
+    warnings = [*warnings, *_plausibility(config, series, window)]
     summary: dict[str, Any] = {
         "engine": engine,
         "motor": config["motor"],

@@ -1007,7 +1007,7 @@ def _dask_executor(address: str, workers: int):
         from distributed import Client, LocalCluster
     except ImportError:
         raise ConfigError("--dask needs dask.distributed; install it with "
-                          "pip install 'rammer-mj[dask]' (or 'dask[distributed]')") from None
+                          "pip install 'dask[distributed]' (from a clone: pip install '.[dask]')") from None
     import logging
 
     if address == "local":

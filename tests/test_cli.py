@@ -165,3 +165,14 @@ def test_a_failed_write_leaves_the_folder_as_it_was(tmp_path):
     assert p.returncode == 2 and "cannot write" in p.stderr
     assert len(p.stderr.strip().splitlines()) == 1
     assert sorted(f.name for f in out.iterdir()) == ["ram.png"]
+
+
+def test_an_implausible_ram_says_so():
+    """200 N/m (kN/m typed for N/m): the model rams, but the summary warns why not to trust it."""
+    from rammer_mj import load_config, run_trial
+
+    for engine in ("mujoco", "reference"):
+        r = run_trial(load_config(overrides={"mechanics.linkage_stiffness": 200.0}), engine=engine)
+        text = " ".join(r.summary["warnings"])
+        assert "linkage compressed by" in text and "front stop" in text
+    assert run_trial(load_config()).summary["warnings"] == []
