@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .config import Config, ConfigError
+from .config import Config
 from .results import TrialResult, _jsonable, check_out_dir, write_files
 
 __all__ = ["Claim", "claims", "compare", "register", "ROW_KEYS"]
