@@ -1006,8 +1006,8 @@ def _dask_executor(address: str, workers: int):
     try:
         from distributed import Client, LocalCluster
     except ImportError:
-        raise ConfigError("--dask needs dask.distributed; install it with "
-                          "pip install 'dask[distributed]' (from a clone: pip install '.[dask]')") from None
+        raise ConfigError("--dask needs dask.distributed; install it with pip install "
+                          "'dask[distributed]' (from a clone: pip install '.[dask]')") from None
     import logging
 
     if address == "local":
