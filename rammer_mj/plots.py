@@ -57,7 +57,7 @@ def _decorate(ax_v, ax_p) -> None:
     ax_p.set_xlabel("time [s]")
     for ax in (ax_v, ax_p):
         ax.grid(True, lw=0.4, alpha=0.6)
-        ax.legend(loc="upper right", fontsize=8, framealpha=0.9)
+        ax.legend(loc="best", fontsize=8, framealpha=0.85)
 
 
 def _png(fig) -> bytes:
@@ -103,4 +103,7 @@ def plot_compare(columns: Sequence[Sequence[TrialResult]]) -> bytes:
             col[0].set_title(_title(r0), fontsize=10)
     t_end = max(r["t"][-1] for results in columns for r in results)
     axes[1, 0].set_xlim(0, t_end * 1.02)
+    axes[1, 0].annotate("grey dotted: clearance taken up; black dashed: end position"
+                        + (" (one per elevation)" if any(len(c) > 1 for c in columns) else ""),
+                        (0.01, 0.02), xycoords="axes fraction", fontsize=7, color="0.4")
     return _png(fig)
