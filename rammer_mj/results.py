@@ -69,7 +69,11 @@ class TrialResult:
     """What a trial gives back.
 
     ``series`` maps each column name to a numpy array (SI units), ``summary``
-    is the dict written to ``summary.json``.
+    is the dict written to ``summary.json``.  A MuJoCo trial also gives
+    :attr:`qpos` and :attr:`model`, to replay its poses (``data.qpos =
+    result.qpos[k]; mujoco.mj_kinematics(result.model, data)`` is the state at
+    ``result["t"][k]``); ``extra`` holds what else an engine reports (the
+    reference: its event log under ``"events"``).
     """
 
     config: Config
@@ -80,6 +84,16 @@ class TrialResult:
 
     def __getitem__(self, column: str) -> np.ndarray:
         return self.series[column]
+
+    @property
+    def qpos(self) -> np.ndarray | None:
+        """MuJoCo trials: ``qpos`` at each series time (steps × nq); None for the reference."""
+        return self.extra.get("qpos")
+
+    @property
+    def model(self):
+        """MuJoCo trials: the compiled ``mujoco.MjModel`` that ran; None for the reference."""
+        return self.extra.get("model")
 
     @property
     def rammed(self) -> bool:

@@ -154,6 +154,9 @@ def _number(text: str, key: str, raw: str) -> float:
     except ValueError:
         raise _vary_error(text, f"{raw.strip()!r} is not a number",
                           f"{key} takes {param(key).range_text()}") from None
+    if not math.isfinite(x):
+        raise _vary_error(text, f"{raw.strip()!r} is not finite",
+                          f"{key} takes {param(key).range_text()}")
     return x
 
 
@@ -197,6 +200,8 @@ def _range(text: str, key: str, spec: str) -> list[float]:
     a, b, step = (_number(text, key, s) for s in parts)
     if not all(math.isfinite(v) for v in (a, b, step)):
         raise _vary_error(text, "the range is not finite", "use finite numbers")
+    if step != 0 and not math.isfinite((b - a) / step):
+        raise _vary_error(text, f"{a:g}:{b:g}:{step:g} has too many values", "use a larger step")
     if step == 0 or (b - a) / step < 0:
         good = (abs(step) or 1.0) * (1 if b >= a else -1)
         raise _vary_error(text, f"step {step:g} does not go from {a:g} to {b:g}",
@@ -328,6 +333,8 @@ def monte_carlo(vary: Mapping[str, Any], samples: int, seed: int = 0) -> list[di
     string such as ``"normal(2.2e11,1e10)"``; a plain value or list is held
     fixed (one value) or chosen among uniformly (several).
     """
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ConfigError(f"--seed {seed}: use a whole number ≥ 0")
     if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
         raise ConfigError(f"--samples {samples}: use a whole number ≥ 1")
     if samples > _MAX_TRIALS:
@@ -339,8 +346,23 @@ def monte_carlo(vary: Mapping[str, Any], samples: int, seed: int = 0) -> list[di
             _, spec = parse_vary(f"{key}={spec}")
         if not isinstance(spec, (Normal, Uniform, Choice)):
             spec = Choice(tuple(_as_values(key, spec)))
-        columns[key] = [_normalize(key, v) for v in spec.draw(_rng(seed, key), samples)]
-    return [{k: columns[k][i] for k in columns} for i in range(samples)]
+        try:
+            drawn = spec.draw(_rng(seed, key), samples)
+        except (OverflowError, ValueError) as err:  # e.g. numpy on a range beyond floats
+            raise ConfigError(f"--vary {key}={spec}: cannot draw from it ({_one_line(err)}); "
+                              "use a narrower distribution") from None
+        columns[key] = [_normalize(key, v) for v in drawn]
+    return MonteCarloSamples([{k: columns[k][i] for k in columns} for i in range(samples)],
+                             seed=seed, vary={k: str(v) for k, v in vary.items()})
+
+
+class MonteCarloSamples(list):
+    """The trials :func:`monte_carlo` drew; :func:`sweep` studies them as Monte Carlo."""
+
+    def __init__(self, trials, *, seed: int, vary: dict[str, str]):
+        super().__init__(trials)
+        self.seed = seed
+        self.vary = vary
 
 
 @dataclass
@@ -435,6 +457,14 @@ def _worker_init() -> None:
     # half-way through a trial on the terminal's SIGINT.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    # A parent killed outright (SIGKILL) cannot stop its pool: have Linux send
+    # SIGTERM to the worker when the parent dies, so no orphan keeps computing.
+    try:
+        import ctypes
+
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):  # not Linux: the pool's own shutdown must do
+        pass
 
 
 def default_workers() -> int:
@@ -472,6 +502,7 @@ def _execute(base: dict[str, Any], trials: list[dict[str, Any]], todo: list[int]
     elif not isinstance(executor, Executor) and hasattr(executor, "get_executor"):
         executor = executor.get_executor()  # a distributed.Client
     futures = {}
+    lost: list[str] = []   # trials the executor lost: no row, so --resume runs them again
     try:
         for i in todo:
             futures[executor.submit(_run_one, base, trials[i])] = i
@@ -480,14 +511,21 @@ def _execute(base: dict[str, Any], trials: list[dict[str, Any]], todo: list[int]
             try:
                 res = fut.result()
             except CancelledError:
+                lost.append("cancelled by the executor")
                 continue
             except Exception as err:
+                # _run_one turns every failure of the trial itself into its row,
+                # so this is the executor's: a dead worker, a lost scheduler.
                 if type(err).__name__ == "BrokenProcessPool":
                     raise SweepError(f"a worker process died ({_one_line(err)}); "
                                      "the finished rows are kept: run again with --resume") \
                         from None
-                res = {"error": _one_line(err)}  # e.g. a Dask worker lost with the trial
+                lost.append(_one_line(err))
+                continue
             on_row(i, res)
+        if lost:
+            raise SweepError(f"{len(lost)} trials did not run ({lost[0]}); the finished rows "
+                             "are kept: run again with --resume")
     except BaseException:
         for fut in futures:
             fut.cancel()
@@ -747,7 +785,12 @@ def sweep(config: Config | Mapping[str, Any] | None = None,
         for t in trials:
             for k in t:
                 _key_of(f"{k}=...", k)
-        study = Study(base, trials, "list")
+        if isinstance(grid_or_samples, MonteCarloSamples):
+            study = Study(base, trials, "monte-carlo",
+                          {"seed": grid_or_samples.seed, "samples": len(trials),
+                           "vary": [f"{k}={v}" for k, v in grid_or_samples.vary.items()]})
+        else:
+            study = Study(base, trials, "list")
     rows = run_study(study, executor, out, workers=workers, resume=resume, progress=progress,
                      plot=plot)
     return _as_frame(rows, study.columns, as_frame)

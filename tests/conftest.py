@@ -12,6 +12,6 @@ def need(module: str):
     CI installs every extra (tools/test.sh), so a missing one there is a broken
     setup and must fail, not pass as a skip.
     """
-    if os.environ.get("CI"):
+    if os.environ.get("CI", "").lower() not in ("", "0", "false", "no"):
         return importlib.import_module(module)
     return pytest.importorskip(module)

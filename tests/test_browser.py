@@ -31,6 +31,7 @@ CHROMIUM = os.environ.get("RAMMER_CHROMIUM", "/usr/bin/chromium")
 IN_CI = os.environ.get("CI", "").lower() not in ("", "0", "false", "no")
 CHROMIUM_ARGS = [
     "--no-sandbox", "--headless=new", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
+    "--disable-dev-shm-usage",  # a container's 64 MB /dev/shm crashes the renderer
     "--disable-background-networking", "--disable-component-update", "--disable-sync",
     "--no-first-run", "--disable-default-apps", "--mute-audio",
 ]

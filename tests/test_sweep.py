@@ -12,6 +12,7 @@ import statistics
 import subprocess
 import sys
 import time
+from concurrent.futures import Executor
 from pathlib import Path
 
 import pytest
@@ -120,13 +121,17 @@ def _rows_written(path: Path) -> int:
         return 0
 
 
-@pytest.mark.parametrize("sig, workers", [(signal.SIGINT, 1), (signal.SIGTERM, 2)],
-                         ids=["SIGINT-1-worker", "SIGTERM-2-workers"])
+@pytest.mark.parametrize("sig, workers", [(signal.SIGINT, 1), (signal.SIGTERM, 2),
+                                          (signal.SIGKILL, 2)],
+                         ids=["SIGINT-1-worker", "SIGTERM-2-workers", "SIGKILL-2-workers"])
 def test_interrupted_sweep_resumes_and_runs_each_trial_once(tmp_path, sig, workers):
-    try:
-        import psutil  # comes with distributed; without it the workers' exit is not checked
-    except ImportError:
-        psutil = None
+    if sig == signal.SIGKILL:
+        psutil = need("psutil")  # the orphaned workers are the point of this case
+    else:
+        try:
+            import psutil  # comes with distributed; without it the workers' exit is unchecked
+        except ImportError:
+            psutil = None
     out = tmp_path / "sweep"
     proc = _start_sweep(out, workers)
     deadline = time.monotonic() + 60
@@ -137,8 +142,11 @@ def test_interrupted_sweep_resumes_and_runs_each_trial_once(tmp_path, sig, worke
     children = psutil.Process(proc.pid).children(recursive=True) if psutil else []
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130, err
-    assert err.strip().splitlines()[-1] == "rammer-mj sweep: interrupted"
+    if sig == signal.SIGKILL:  # no say in it: the workers must notice by themselves
+        assert proc.returncode == -signal.SIGKILL
+    else:
+        assert proc.returncode == 130, err
+        assert err.strip().splitlines()[-1] == "rammer-mj sweep: interrupted"
     # Nothing half-written; the finished rows kept; the workers gone.
     _no_temp_files(out)
     json.loads((out / "study.json").read_text())
@@ -367,3 +375,41 @@ def test_bad_vary_exit_status_of_the_real_command(tmp_path):
     assert res.returncode == 2
     assert res.stderr.count("\n") == 1 and "unknown distribution 'lognormal'" in res.stderr
     assert res.stdout == ""
+
+
+def test_monte_carlo_through_the_python_api_is_a_monte_carlo_study(tmp_path):
+    samples = sw.monte_carlo({"mechanics.tray_friction": "uniform(0.1,0.2)"}, 4, seed=3)
+    cfg = rammer_mj.load_config(overrides={"solver.duration": 0.05})
+    sw.sweep(cfg, samples, out=tmp_path / "mc", workers=1, as_frame=False, plot=False)
+    doc = json.loads((tmp_path / "mc" / "study.json").read_text())
+    assert doc["mode"] == "monte-carlo"
+
+
+class _LosingExecutor(Executor):
+    """Runs trials in this process, but 'loses' two of them as a dead cluster would."""
+
+    def __init__(self, lose):
+        self.lose, self.n = set(lose), 0
+
+    def submit(self, fn, *args, **kwargs):
+        from concurrent.futures import Future
+
+        fut, k = Future(), self.n
+        self.n += 1
+        if k in self.lose:
+            fut.set_exception(OSError("connection to the scheduler lost"))
+        else:
+            fut.set_result(fn(*args, **kwargs))
+        return fut
+
+
+def test_trials_the_executor_loses_are_not_rows_and_resume_runs_them(tmp_path):
+    cfg = rammer_mj.load_config(overrides={"solver.duration": 0.05})
+    grid = {"mechanics.elevation_deg": [0.0, 10.0, 20.0, 30.0]}
+    out = tmp_path / "lost"
+    with pytest.raises(sw.SweepError, match="2 trials did not run.*--resume"):
+        sw.sweep(cfg, grid, executor=_LosingExecutor({1, 3}), out=out, as_frame=False)
+    assert sorted(r["index"] for r in sw.read_rows(out / "results.csv")) == [0, 2]
+    rows = sw.sweep(cfg, grid, out=out, resume=True, workers=1, as_frame=False, plot=False)
+    assert [r["index"] for r in rows] == [0, 1, 2, 3]
+    assert all(r["error"] is None for r in rows)

@@ -462,8 +462,8 @@ class ViewerApp:
         self._finish_ram(run, None)
 
     def _make_run(self, cfg: Config, result: Any) -> Run:
-        qpos = np.asarray(result.extra["qpos"], dtype=float)
-        model = result.extra["model"]
+        qpos = np.asarray(result.qpos, dtype=float)
+        model = result.model
         s = result.summary
         t_end = float(s["t_ram"] if s["rammed"] else s["t_end"])
         label = self._label(cfg, None)
