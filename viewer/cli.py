@@ -56,12 +56,12 @@ def free_port(host: str, port: int, tries: int = PORT_TRIES) -> int:
     so the choice is made here, where it can be said.
     """
     if not 0 <= port <= 65535:
-        raise ConfigError(f"view: --port {port} is not a port; use 1-65535 "
+        raise ConfigError(f"--port {port} is not a port; use 1-65535 "
                           "(or 0 for any free port)")
     try:
         infos = socket.getaddrinfo(host, None, type=socket.SOCK_STREAM)
     except (socket.gaierror, UnicodeError):
-        raise ConfigError(f"view: --host {host!r} is not a known address; use 127.0.0.1 "
+        raise ConfigError(f"--host {host!r} is not a known address; use 127.0.0.1 "
                           "(this machine only) or 0.0.0.0 (all interfaces)") from None
     family, _type, _proto, _canon, sockaddr = infos[0]
     last = min(port + tries, 65536) if port else 1
@@ -75,11 +75,11 @@ def free_port(host: str, port: int, tries: int = PORT_TRIES) -> int:
                 if err.errno == errno.EADDRINUSE:
                     continue
                 if err.errno == errno.EACCES:
-                    raise ConfigError(f"view: port {p} needs privileges on {host}; "
+                    raise ConfigError(f"port {p} needs privileges on {host}; "
                                       "use a port ≥ 1024, e.g. --port 8080") from None
-                raise ConfigError(f"view: cannot listen on {host}:{p} ({err.strerror}); use "
+                raise ConfigError(f"cannot listen on {host}:{p} ({err.strerror}); use "
                                   "--host 127.0.0.1 or an address of this machine") from None
-    raise ConfigError(f"view: ports {port}-{last - 1} on {host} are all busy; "
+    raise ConfigError(f"ports {port}-{last - 1} on {host} are all busy; "
                       "choose another with --port")
 
 
