@@ -196,6 +196,11 @@ def test_page_connects_and_draws_the_device(page):
     assert region.std() > 10.0, "the 3D view is blank"
     colours = np.unique((region // 8).reshape(-1, 3), axis=0)
     assert len(colours) > 30, "the 3D view has almost no detail"
+    # the device itself, not only the floor grid: the olive cradle, tray and barrel
+    canvas = px[y0:y0 + int(box["height"]), x0:x0 + int(box["width"])].astype(int)
+    r, g, b = canvas[..., 0], canvas[..., 1], canvas[..., 2]
+    olive = (g - b > 25) & (g >= r - 5) & (g < 200)
+    assert olive.sum() > 500, f"the device is not in the 3D view ({olive.sum()} olive pixels)"
     assert page.get_by_text("No ram yet: press Ram.").is_visible()
 
 

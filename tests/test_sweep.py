@@ -316,14 +316,18 @@ def test_dask_local_cluster_gives_the_process_pool_table():
     assert via_client == pool
 
 
-def test_dask_local_on_the_command_line(tmp_path):
+def test_dask_local_on_the_command_line_matches_the_process_pool(tmp_path):
+    """--dask local runs worker processes: the trials cross a process boundary both ways."""
     need("distributed")
-    rc = main(["sweep", "--vary", "mechanics.elevation_deg=0,70", "--set", "solver.duration=0.1",
-               "--dask", "local", "--workers", "1", "--quiet", "--no-plot",
-               "--out", str(tmp_path)])
-    assert rc == 0
-    rows = sw.read_rows(tmp_path / "results.csv")
-    assert [r["steps"] for r in rows] == [1000, 1000]
+    common = ["sweep", "--vary", "mechanics.elevation_deg=0,35,70", "--vary",
+              "motor=linear,rotary", "--set", "solver.duration=0.1", "--workers", "2",
+              "--quiet", "--no-plot"]
+    assert main([*common, "--dask", "local", "--out", str(tmp_path / "dask")]) == 0
+    assert main([*common, "--out", str(tmp_path / "pool")]) == 0
+    dask_rows = sw.read_rows(tmp_path / "dask" / "results.csv")
+    assert [r["steps"] for r in dask_rows] == [1000] * 6
+    assert (tmp_path / "dask" / "results.csv").read_bytes() == \
+        (tmp_path / "pool" / "results.csv").read_bytes()
 
 
 # ---------------------------------------------------------------------------------------------

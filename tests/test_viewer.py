@@ -440,3 +440,30 @@ def test_view_serves_says_a_busy_port_and_stops_cleanly_on_ctrl_c():
                 proc.communicate()
     assert proc.returncode == 0, f"{proc.returncode}: {err}"
     assert "Traceback" not in err and "stopped" in err
+
+
+def test_poses_follow_the_state_mujoco_had_while_it_stepped(app):
+    """Independent of the recorded series: capture MuJoCo's own state during a run of the
+    same configuration (after mj_step n, data.qpos is the state at t_n), and compare
+    the viewer's poses at those times with that state's kinematics."""
+    sim = rammer_mj.Simulation(app.current.result.config)
+    captured = {}
+
+    def grab(t, t_max):
+        n = round(t / sim.config["solver.timestep"])
+        captured[n] = sim.data.qpos.copy()
+
+    sim.run(progress=grab)
+    run = app.current
+    checked = 0
+    for k, qpos in captured.items():
+        if k >= len(run.t):
+            continue
+        d = _kinematics(run.model, qpos)
+        app.seek(float(run.t[k]))
+        for b in range(run.model.nbody):
+            pos, quat = app.scene.body_pose(b)
+            assert np.array_equal(pos, d.xpos[b]), (k, run.model.body(b).name)
+            assert np.array_equal(quat, d.xquat[b]), (k, run.model.body(b).name)
+        checked += 1
+    assert checked >= 3
