@@ -18,7 +18,7 @@ from .config import PARAMS, ConfigError, load_config
 from .results import check_out_dir
 
 __all__ = ["main", "build_parser", "config_from_args", "add_config_options", "Progress",
-           "default_out", "fail"]
+           "default_out"]
 
 
 class _Parser(argparse.ArgumentParser):
@@ -41,10 +41,6 @@ def config_from_args(args: argparse.Namespace):
 
 def default_out(kind: str) -> Path:
     return Path("rammer-runs") / f"{kind}-{time.strftime('%Y%m%d-%H%M%S')}"
-
-
-def fail(message: str) -> ConfigError:
-    return ConfigError(message)
 
 
 class Progress:

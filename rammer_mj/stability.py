@@ -142,15 +142,15 @@ def step_limits(cfg: Config) -> StepLimits:
         m_r = (cfg["rotary.rotor_inertia"] + m_r * i * i) / (i * i)
     w_link = math.sqrt(cfg["mechanics.linkage_stiffness"] * (1 / m_r + 1 / m_s))
     half = math.pi / w_link
+    dt_contact, dt_good = half / MIN_STEPS_PER_CONTACT, half / STEPS_PER_CONTACT
     warnings = []
     dt = cfg["solver.timestep"]
-    if half / STEPS_PER_CONTACT < dt <= half / MIN_STEPS_PER_CONTACT:
+    if dt_good < dt <= dt_contact:
         warnings.append(
             f"solver.timestep = {dt:g} s resolves the engaged linkage (half-period "
             f"{half * 1e3:.3g} ms) in only {half / dt:.0f} steps; expect errors of a few %; "
-            f"solver.timestep ≤ {half / STEPS_PER_CONTACT:.2g} s resolves it")
-    return StepLimits(f_max, dt16, dt_rk4, dt_pulse, half / MIN_STEPS_PER_CONTACT,
-                      half / STEPS_PER_CONTACT, tuple(warnings))
+            f"solver.timestep ≤ {dt_good:.2g} s resolves it")
+    return StepLimits(f_max, dt16, dt_rk4, dt_pulse, dt_contact, dt_good, tuple(warnings))
 
 
 def check_timestep(cfg: Config) -> StepLimits:
