@@ -127,7 +127,8 @@ def cmd_trial(args: argparse.Namespace) -> int:
 def cmd_keys(args: argparse.Namespace) -> int:
     for p in PARAMS:
         unit = f" [{p.unit}]" if p.unit else ""
-        default = p.default if isinstance(p.default, (bool, str)) else f"{p.default:g}"
+        default = p.default if isinstance(p.default, (bool, str)) else \
+            "none" if p.default is None else f"{p.default:g}"
         print(f"{p.key:34s} = {default!s:>10}{unit:14s} {p.source:10s} {p.doc}; "
               f"{p.range_text()}")
     return 0

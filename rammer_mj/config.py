@@ -39,7 +39,7 @@ class ConfigError(ValueError):
 class Param:
     key: str
     default: Any
-    kind: str  # "float", "bool" or "choice"
+    kind: str  # "float", "optional" (a float or none), "bool" or "choice"
     unit: str = ""
     source: str = ""
     doc: str = ""
@@ -55,15 +55,21 @@ class Param:
         if self.kind == "bool":
             return "true or false"
         unit = f" {self.unit}" if self.unit else ""
-        if self.lo is not None and self.hi is not None:
-            left = ">" if self.lo_open else "≥"
-            right = "<" if self.hi_open else "≤"
-            return f"a number {left} {self.lo:g} and {right} {self.hi:g}{unit}"
-        if self.lo is not None:
-            return f"a number {'>' if self.lo_open else '≥'} {self.lo:g}{unit}"
-        if self.hi is not None:
-            return f"a number {'<' if self.hi_open else '≤'} {self.hi:g}{unit}"
-        return f"a finite number{unit}"
+        if self.kind == "optional":
+            return f'"none" or {_number_range(self, unit)}'
+        return _number_range(self, unit)
+
+
+def _number_range(p: Param, unit: str) -> str:
+    if p.lo is not None and p.hi is not None:
+        left = ">" if p.lo_open else "≥"
+        right = "<" if p.hi_open else "≤"
+        return f"a number {left} {p.lo:g} and {right} {p.hi:g}{unit}"
+    if p.lo is not None:
+        return f"a number {'>' if p.lo_open else '≥'} {p.lo:g}{unit}"
+    if p.hi is not None:
+        return f"a number {'<' if p.hi_open else '≤'} {p.hi:g}{unit}"
+    return f"a finite number{unit}"
 
 
 def _f(key, default, unit, source, doc, lo=None, hi=None, lo_open=False, hi_open=False):
@@ -73,8 +79,14 @@ def _f(key, default, unit, source, doc, lo=None, hi=None, lo_open=False, hi_open
 # MODEL.md §5, in its order.  Ranges are what the model can meaningfully take.
 PARAMS: tuple[Param, ...] = (
     _f("mechanics.rammer_mass", 15.0, "kg", "paper", "rammer mass m_r", 0, 1e4, lo_open=True),
-    _f("ammunition.projectile_mass", 43.5, "kg", "paper", "projectile mass m_s (152 mm)", 0, 1e4,
-       lo_open=True),
+    _f("ammunition.projectile_mass", 43.5, "kg", "paper",
+       "projectile mass m_s (default: the preset's)", 0, 1e4, lo_open=True),
+    Param("ammunition.preset", "152mm", "choice", "", "paper (152 mm); 122 mm assumed",
+          "calibre preset: sets the projectile mass unless it is given",
+          choices=("152mm", "122mm", "custom")),
+    Param("ammunition.kind", "projectile", "choice", "", "paper (Table 1)",
+          "what is rammed: selects Table 1's velocity band",
+          choices=("projectile", "charge", "unitary")),
     _f("mechanics.clearance", 0.020, "m", "paper", "clearance δx, rammer head to shell base",
        0, 0.5),
     _f("mechanics.linkage_stiffness", 2.0e5, "N/m", "assumed", "linkage stiffness k_RAM", 0, 1e9,
@@ -128,8 +140,33 @@ PARAMS: tuple[Param, ...] = (
     _f("hydraulics.vapour_pressure", -1e5, "Pa", "assumed", "vapour pressure floor (gauge)",
        -101325, 0),
     _f("solver.timestep", 1e-4, "s", "paper", "time step Δt", 0, 0.01, lo_open=True),
-    _f("solver.duration", 3.0, "s", "assumed", "longest trial t_max", 0, 600, lo_open=True),
+    _f("solver.duration", 6.0, "s", "assumed", "longest trial t_max (a whole cycle, §7)", 0, 600,
+       lo_open=True),
     Param("motor", "linear", "choice", "", "decided", "drive train", choices=("linear", "rotary")),
+    # MODEL.md §7: seating in the forcing cone, control, reversal and return
+    _f("seating.engraving_stiffness", 7.5e5, "N/m", "assumed",
+       "band-cone hardening k_e (F_band = k_e·s while swaged)", 0, 1e10, lo_open=True),
+    _f("seating.retention_ratio", 0.3, "", "assumed",
+       "retention ratio η (pull-out hold η·k_e·s_p)", 0, 1),
+    Param("control.mode", "cycle", "choice", "", "decided",
+          "cycle: seat, reverse and return (§7); ram: stop at the end position (the paper)",
+          choices=("cycle", "ram")),
+    _f("control.reverse_pressure", 3.51e6, "Pa", "assumed",
+       "pressure switch: reverse when p1 stays at or above this (default 0.9 × "
+       "source.pressure_mean)", 0, 1e8, lo_open=True),
+    _f("control.reverse_delay", 0.02, "s", "assumed",
+       "pressure switch: how long p1 must stay above reverse_pressure", 0, 10),
+    _f("control.arm_position", 0.8, "m", "assumed",
+       "rammer position that arms the pressure switch", 0, 100),
+    Param("control.reverse_position", None, "optional", "m", "assumed",
+          "flick ramming: reverse when the rammer reaches this (none: pressure switch)",
+          0, 100, lo_open=True),
+    _f("control.hold_timeout", 1.0, "s", "assumed",
+       "reverse anyway this long after arming", 0, 600, lo_open=True),
+    _f("control.switch_time", 0.04, "s", "assumed",
+       "distributor switching time, extend to retract", 0, 10),
+    _f("control.home_position", 0.15, "m", "assumed",
+       "rotary: distributor to neutral this far from the back stop", 0, 100),
 )
 
 _BY_KEY = {p.key: p for p in PARAMS}
@@ -180,6 +217,9 @@ def _coerce(param: Param, value: Any) -> Any:
         if not isinstance(value, str) or value not in param.choices:
             raise ConfigError(f"config: {key} = {_show(value)} is not allowed; {fix}", key)
         return value
+    if param.kind == "optional" and (value is None or (isinstance(value, str)
+                                                       and value.strip().lower() == "none")):
+        return None
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ConfigError(f"config: {key} = {_show(value)} is not a number; {fix}", key)
     try:
@@ -241,6 +281,7 @@ def _cross_check(v: Mapping[str, Any]) -> None:
             f"config: solver.duration = {v['solver.duration']:g} s is shorter than 10 steps of "
             f"solver.timestep; use solver.duration ≥ {10 * v['solver.timestep']:g} s",
             "solver.duration")
+    _check_control(v)
     if v["rotary.tank_pressure"] < v["hydraulics.vapour_pressure"]:
         raise ConfigError(
             f"config: rotary.tank_pressure = {v['rotary.tank_pressure']:g} Pa is below "
@@ -248,10 +289,64 @@ def _cross_check(v: Mapping[str, Any]) -> None:
             "rotary.tank_pressure")
 
 
+def _check_control(v: Mapping[str, Any]) -> None:
+    """MODEL.md §7b: the switches must be reachable."""
+    h, L = v["linear.stroke"], v["mechanics.ram_length"]
+    x_flick = v["control.reverse_position"]
+    if x_flick is not None and x_flick >= h:
+        raise ConfigError(
+            f"config: control.reverse_position = {x_flick:g} m is beyond the stroke; use less "
+            f"than linear.stroke = {h:g} m, or \"none\" for the pressure switch",
+            "control.reverse_position")
+    if v["control.arm_position"] > L:
+        raise ConfigError(
+            f"config: control.arm_position = {v['control.arm_position']:g} m is beyond the end "
+            f"position, so the pressure switch might never arm; use at most mechanics.ram_length "
+            f"= {L:g} m", "control.arm_position")
+    if v["control.home_position"] >= h:
+        raise ConfigError(
+            f"config: control.home_position = {v['control.home_position']:g} m is beyond the "
+            f"stroke; use less than linear.stroke = {h:g} m", "control.home_position")
+
+
+# control.reverse_pressure, unless given: this share of the mean source pressure (MODEL.md §7b:
+# the stalled rammer's p1 climbs toward p_G), so that a study over the supply pressure keeps a
+# switch that can trip
+REVERSE_PRESSURE_SHARE = 0.9
+
+
+def _derive(merged: dict[str, Any], given: frozenset[str]) -> None:
+    """Defaults that follow other keys unless given: the preset's mass, the switch pressure."""
+    if "control.reverse_pressure" not in given:
+        merged["control.reverse_pressure"] = REVERSE_PRESSURE_SHARE * merged["source.pressure_mean"]
+    _resolve_preset(merged, given)
+
+
+def _resolve_preset(merged: dict[str, Any], given: frozenset[str]) -> None:
+    """The calibre preset sets the projectile mass unless the mass is given.
+
+    A mass given without a preset makes the round "custom"; a preset and a mass
+    given together must agree.
+    """
+    preset = merged["ammunition.preset"]
+    if preset == "custom":
+        return
+    mass = PROJECTILE_PRESETS[preset]["mass"]
+    if "ammunition.projectile_mass" not in given:
+        merged["ammunition.projectile_mass"] = mass
+    elif merged["ammunition.projectile_mass"] != mass:
+        if "ammunition.preset" in given:
+            raise ConfigError(
+                f"config: ammunition.projectile_mass = {merged['ammunition.projectile_mass']:g} "
+                f"kg contradicts ammunition.preset = \"{preset}\" ({mass:g} kg); give one of "
+                "them, or ammunition.preset = \"custom\"", "ammunition.projectile_mass")
+        merged["ammunition.preset"] = "custom"
+
+
 class Config(Mapping[str, Any]):
     """A validated, immutable configuration (flat keys, SI units)."""
 
-    __slots__ = ("_values",)
+    __slots__ = ("_values", "_given")
 
     def __init__(self, values: Mapping[str, Any] | None = None):
         merged = {p.key: p.default for p in PARAMS}
@@ -260,8 +355,11 @@ class Config(Mapping[str, Any]):
             if param is None:
                 raise _unknown(key)
             merged[key] = _coerce(param, value)
+        given = frozenset(values or ())
+        _derive(merged, given)
         _cross_check(merged)
         self._values = merged
+        self._given = given
 
     def __getitem__(self, key: str) -> Any:
         try:
@@ -287,10 +385,25 @@ class Config(Mapping[str, Any]):
 
     def replace(self, overrides: Mapping[str, Any] | None = None, **kw: Any) -> Config:
         """A new Config with some keys changed (``section__key=`` works as a keyword too)."""
-        new = dict(self._values)
-        new.update(overrides or {})
-        new.update({k.replace("__", "."): v for k, v in kw.items()})
+        changes = dict(overrides or {})
+        changes.update({k.replace("__", "."): v for k, v in kw.items()})
+        given = set(self._given)
+        # a new preset brings its mass; a new mass alone makes the round custom
+        if changes.get("ammunition.preset", "custom") != "custom" \
+                and "ammunition.projectile_mass" not in changes:
+            given.discard("ammunition.projectile_mass")
+        elif "ammunition.projectile_mass" in changes and "ammunition.preset" not in changes:
+            given.discard("ammunition.preset")
+        if changes.get("ammunition.preset") == "custom":
+            given.add("ammunition.projectile_mass")  # the custom round keeps its mass
+        new = {k: self._values[k] for k in given}
+        new.update(changes)
         return Config(new)
+
+    @property
+    def given(self) -> frozenset[str]:
+        """The keys set explicitly (the others are defaults, or derived from other keys)."""
+        return self._given
 
     def to_dict(self) -> dict[str, Any]:
         """Nested ``{section: {key: value}}``, as in the TOML file."""
@@ -317,6 +430,8 @@ class Config(Mapping[str, Any]):
 
 
 def _toml_value(value: Any) -> str:
+    if value is None:  # TOML has no null: an optional key's "none"
+        return '"none"'
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, str):

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from .config import Config, ConfigError
+from .table1 import TABLE1_SEPARATE_PROJECTILE, verdict
 
 __all__ = [
     "COLUMNS",
@@ -45,23 +46,9 @@ COLUMNS = (
     "q_supply",    # m³/s, Q_G (linear) or Q_1 (rotary)
 )
 
-# Table 1: separate-loading projectile, ramming velocity above 0.3 m/s, at most 3 m/s.
-TABLE1_SEPARATE_PROJECTILE = (0.3, 3.0)
 
 # "Steady" = the last 70 % of the ram (issue 2).
 STEADY_FRACTION = 0.7
-
-
-def verdict(v_shell_end: float | None, rammed: bool) -> str:
-    """Table 1 verdict for a separate-loading projectile."""
-    if not rammed or v_shell_end is None:
-        return "not rammed"
-    lo, hi = TABLE1_SEPARATE_PROJECTILE
-    if v_shell_end < lo:
-        return "below"
-    if v_shell_end > hi:
-        return "above"
-    return "within"
 
 
 @dataclass
@@ -279,7 +266,7 @@ def make_result(config: Config, engine: str, series: dict[str, np.ndarray], *,
         "motor": config["motor"],
         "rammed": bool(rammed),
         "reason": reason,
-        "verdict": verdict(v_shell_end, rammed),
+        "verdict": verdict(v_shell_end, rammed, config["ammunition.kind"]),
         "t_ram": float(t_ram) if (rammed and t_ram is not None) else None,
         "v_shell_end": None if v_shell_end is None else float(v_shell_end),
         "v_rammer_end": None if v_rammer_end is None else float(v_rammer_end),
