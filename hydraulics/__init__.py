@@ -7,24 +7,35 @@ Each physical part is a small piece that can be used and tested alone:
 - :mod:`hydraulics.chamber`: a compressible oil volume with the vapour-pressure floor
   (eqs. 10, 11, 25, 26);
 - :mod:`hydraulics.circuit`: the linear regenerative circuit (§3a) and the rotary
-  motor with its distributor (§3b), which the simulation steps once per time step.
+  motor with its distributor (§3b), which the simulation steps once per time step;
+- :mod:`hydraulics.pump`, :mod:`hydraulics.accumulator`, :mod:`hydraulics.relief`,
+  :mod:`hydraulics.supply`: the supply behind p_G (MODEL.md §8), a node at p_s fed by a
+  pressure-compensated pump, buffered by a gas accumulator and capped by a relief valve.
 
 SI units throughout; gauge pressures (tank = 0 Pa).  Nothing here knows MuJoCo.
 """
 
+from .accumulator import Accumulator
 from .chamber import Chamber
 from .circuit import Circuit, LinearCircuit, RotaryCircuit
 from .distributor import Distributor
 from .orifice import Orifice, orifice_flow
+from .pump import CompensatedPump
+from .relief import ReliefValve
 from .source import PulsatingSource
+from .supply import SupplyNode
 
 __all__ = [
+    "Accumulator",
     "Chamber",
+    "CompensatedPump",
     "Circuit",
     "Distributor",
     "LinearCircuit",
     "Orifice",
     "PulsatingSource",
+    "ReliefValve",
     "RotaryCircuit",
+    "SupplyNode",
     "orifice_flow",
 ]
