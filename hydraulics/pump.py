@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from ._checks import real
+from ._checks import ParameterError, real
 
 __all__ = ["CompensatedPump"]
 
@@ -35,7 +35,8 @@ class CompensatedPump:
         self.ripple = real("pump ripple a_p", ripple, low=0.0, high=1.0)
         self.frequency = real("pump ripple frequency f_p", frequency, low=0.0, unit="Hz")
         if self.ripple > 0.0 and self.frequency == 0.0:
-            raise ValueError(f"pump ripple a_p = {self.ripple:g} needs a frequency f_p > 0")
+            raise ParameterError(f"pump ripple a_p = {self.ripple:g} needs a ripple frequency "
+                                 f"f_p > 0", "pump ripple frequency f_p")
         self._w = 2.0 * math.pi * self.frequency
 
     @property

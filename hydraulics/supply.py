@@ -21,12 +21,12 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ._checks import real
+from ._checks import ParameterError, real
 from .accumulator import ATMOSPHERE, Accumulator
 from .pump import CompensatedPump
 from .relief import ReliefValve
 
-__all__ = ["PARAMETERS", "RK4_REAL_LIMIT", "SupplyNode", "defaults"]
+__all__ = ["PARAMETERS", "ParameterError", "RK4_REAL_LIMIT", "SupplyNode", "defaults"]
 
 # RK4 is stable for a real eigenvalue λ < 0 iff λΔt ≥ −2.7853 (the real root of
 # 24 + 12z + 4z² + z³ = 0, where |1 + z + z²/2 + z³/6 + z⁴/24| = 1).
@@ -58,6 +58,23 @@ PARAMETERS: tuple[tuple[str, float, str, str, str], ...] = (
     ("supply.line_capacity", 1e-11, "m³/Pa", "assumed",
      "capacity of the supply line C_line (pipe and hose to the distributor)"),
 )
+
+
+# the parts' labels for their parameters (as in their messages) → config keys
+_KEY_OF = {
+    "pump q_max": "supply.pump_flow",
+    "pump compensator setting p_c": "supply.compensator_pressure",
+    "pump compensator band Δp_c": "supply.compensator_band",
+    "pump ripple a_p": "supply.pump_ripple",
+    "pump ripple frequency f_p": "source.pulsation_frequency",
+    "relief cracking pressure p_rv": "supply.relief_pressure",
+    "relief resistance R_rv": "supply.relief_resistance",
+    "accumulator volume V_0": "supply.accumulator_volume",
+    "accumulator precharge p_0": "supply.accumulator_precharge",
+    "accumulator polytropic exponent n": "supply.polytropic_exponent",
+    "supply line capacity C_line": "supply.line_capacity",
+    "supply vapour pressure p_vap": "hydraulics.vapour_pressure",
+}
 
 
 def defaults() -> dict[str, float]:
@@ -94,26 +111,39 @@ class SupplyNode:
                            low_open=True, unit="m³/Pa")
         self.p_vap = real("supply vapour pressure p_vap", p_vap, low=-ATMOSPHERE, unit="Pa")
         if self.p_vap >= relief.p_rv:
-            raise ValueError(f"supply vapour pressure {self.p_vap:g} Pa must lie below the "
-                             f"relief setting {relief.p_rv:g} Pa")
+            raise ParameterError(f"supply vapour pressure {self.p_vap:g} Pa must lie below the "
+                                 f"relief setting {relief.p_rv:g} Pa",
+                                 "supply vapour pressure p_vap")
         if accumulator.V0 > 0.0:
             if accumulator.p0 >= relief.p_rv:
-                raise ValueError(
+                raise ParameterError(
                     f"accumulator precharge p_0 = {accumulator.p0:g} Pa is not below the relief "
                     f"setting p_rv = {relief.p_rv:g} Pa: it would never take oil; lower p_0 "
-                    f"(typically 0.6–0.9 of the working pressure)")
+                    f"(typically 0.6–0.9 of the working pressure)", "accumulator precharge p_0")
             if accumulator.p0 >= pump.cutoff_pressure:
-                raise ValueError(
+                raise ParameterError(
                     f"accumulator precharge p_0 = {accumulator.p0:g} Pa is not below the pump's "
                     f"cut-off p_c + Δp_c = {pump.cutoff_pressure:g} Pa: it would never take oil; "
-                    f"lower p_0 or raise p_c")
+                    f"lower p_0 or raise p_c", "accumulator precharge p_0")
         self._rate = self.fused_rate()
         self.reset()
 
     @classmethod
     def from_config(cls, cfg) -> SupplyNode:
         """From a flat mapping with the ``supply.*`` keys of :data:`PARAMETERS`
-        plus ``source.pulsation_frequency`` and ``hydraulics.vapour_pressure``."""
+        plus ``source.pulsation_frequency`` and ``hydraulics.vapour_pressure``.
+
+        A bad value raises :class:`~hydraulics._checks.ParameterError` whose
+        ``key`` is the config key and whose message starts with it.
+        """
+        try:
+            return cls._build(cfg)
+        except ParameterError as e:
+            key = _KEY_OF.get(e.param)
+            raise ParameterError(f"{key}: {e}" if key else str(e), e.param, key) from None
+
+    @classmethod
+    def _build(cls, cfg) -> SupplyNode:
         return cls(
             CompensatedPump(cfg["supply.pump_flow"], cfg["supply.compensator_pressure"],
                             cfg["supply.compensator_band"], cfg["supply.pump_ripple"],

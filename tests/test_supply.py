@@ -403,6 +403,23 @@ def test_supply_node_refuses_contradictions(kwargs, words):
         node_with(**kwargs)
 
 
+@pytest.mark.parametrize("key, value, words", [
+    ("supply.pump_ripple", 1.5, "must be ≤ 1"),
+    ("supply.polytropic_exponent", 2.0, "exponent"),
+    ("supply.accumulator_volume", -1e-3, "V_0"),
+    ("supply.accumulator_precharge", 4.6e6, "relief"),
+    ("supply.line_capacity", 0.0, "C_line"),
+    ("source.pulsation_frequency", 0.0, "frequency"),
+    ("hydraulics.vapour_pressure", 5e6, "below the relief"),
+])
+def test_from_config_names_the_key_of_a_bad_value(key, value, words):
+    from hydraulics.supply import ParameterError
+
+    with pytest.raises(ParameterError, match=words) as err:
+        SupplyNode.from_config(defaults() | {key: value})
+    assert err.value.key == key and str(err.value).startswith(f"{key}: ")
+
+
 def test_no_accumulator_needs_no_precharge_check():
     node = node_with(V0=0.0, p0=9e6)
     assert node.capacity(4e6) == node.C_line
