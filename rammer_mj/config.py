@@ -48,8 +48,12 @@ class Param:
     lo_open: bool = False  # True: the bound itself is not allowed
     hi_open: bool = False
     choices: tuple[str, ...] = ()
+    words: tuple[str, ...] = ()  # a float key's words besides numbers ("auto" for the step)
 
     def range_text(self) -> str:
+        if self.words:
+            return " or ".join(f'"{w}"' for w in self.words) + " or " + \
+                _number_range(self, f" {self.unit}" if self.unit else "")
         if self.kind == "choice":
             return "one of " + ", ".join(f'"{c}"' for c in self.choices)
         if self.kind == "bool":
@@ -139,7 +143,9 @@ PARAMS: tuple[Param, ...] = (
        0, 1e6, lo_open=True),
     _f("hydraulics.vapour_pressure", -1e5, "Pa", "assumed", "vapour pressure floor (gauge)",
        -101325, 0),
-    _f("solver.timestep", 1e-4, "s", "paper", "time step Δt", 0, 0.01, lo_open=True),
+    # "auto": the largest step the checks allow with a margin (rammer_mj.stability.auto_timestep)
+    Param("solver.timestep", 1e-4, "float", "s", "paper", "time step Δt (\"auto\": the largest "
+          "accurate step, see rammer_mj.stability)", 0, 0.01, lo_open=True, words=("auto",)),
     _f("solver.duration", 6.0, "s", "assumed", "longest trial t_max (a whole cycle, §7)", 0, 600,
        lo_open=True),
     Param("motor", "linear", "choice", "", "decided", "drive train", choices=("linear", "rotary")),
@@ -170,6 +176,11 @@ PARAMS: tuple[Param, ...] = (
 )
 
 _BY_KEY = {p.key: p for p in PARAMS}
+
+# solver.timestep = "auto": resolved to a number per configuration before any engine runs
+# (rammer_mj.stability.resolve_timestep); the resolved Config remembers it was "auto".
+AUTO = "auto"
+_AUTO_NOTE = "solver.timestep_auto"  # written beside the resolved step by Config.to_dict
 
 # Fig. 4's projectiles.  The 122 mm mass is not in the paper (MODEL.md §5).
 PROJECTILE_PRESETS = {
@@ -220,6 +231,8 @@ def _coerce(param: Param, value: Any) -> Any:
     if param.kind == "optional" and (value is None or (isinstance(value, str)
                                                        and value.strip().lower() == "none")):
         return None
+    if param.words and isinstance(value, str) and value.strip().lower() in param.words:
+        return value.strip().lower()
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ConfigError(f"config: {key} = {_show(value)} is not a number; {fix}", key)
     try:
@@ -276,7 +289,7 @@ def _cross_check(v: Mapping[str, Any]) -> None:
                 f"config: rotary.R{n}_start = {start:g} is below rotary.R{n} = {full:g} "
                 f"(the distributor opens, so resistance falls); use rotary.R{n}_start ≥ {full:g}",
                 f"rotary.R{n}_start")
-    if v["solver.duration"] < 10 * v["solver.timestep"]:
+    if v["solver.timestep"] != AUTO and v["solver.duration"] < 10 * v["solver.timestep"]:
         raise ConfigError(
             f"config: solver.duration = {v['solver.duration']:g} s is shorter than 10 steps of "
             f"solver.timestep; use solver.duration ≥ {10 * v['solver.timestep']:g} s",
@@ -346,11 +359,14 @@ def _resolve_preset(merged: dict[str, Any], given: frozenset[str]) -> None:
 class Config(Mapping[str, Any]):
     """A validated, immutable configuration (flat keys, SI units)."""
 
-    __slots__ = ("_values", "_given")
+    __slots__ = ("_values", "_given", "_auto")
 
     def __init__(self, values: Mapping[str, Any] | None = None):
         merged = {p.key: p.default for p in PARAMS}
-        for key, value in (values or {}).items():
+        values = dict(values or {})
+        if values.pop(_AUTO_NOTE, False) is True:  # a to_dict() of a resolved "auto" step
+            values["solver.timestep"] = AUTO
+        for key, value in values.items():
             param = _BY_KEY.get(key)
             if param is None:
                 raise _unknown(key)
@@ -360,6 +376,7 @@ class Config(Mapping[str, Any]):
         _cross_check(merged)
         self._values = merged
         self._given = given
+        self._auto = merged["solver.timestep"] == AUTO
 
     def __getitem__(self, key: str) -> Any:
         try:
@@ -397,6 +414,8 @@ class Config(Mapping[str, Any]):
         if changes.get("ammunition.preset") == "custom":
             given.add("ammunition.projectile_mass")  # the custom round keeps its mass
         new = {k: self._values[k] for k in given}
+        if self._auto:  # "auto" is resolved per configuration: a changed one resolves anew
+            new["solver.timestep"] = AUTO
         new.update(changes)
         return Config(new)
 
@@ -404,6 +423,19 @@ class Config(Mapping[str, Any]):
     def given(self) -> frozenset[str]:
         """The keys set explicitly (the others are defaults, or derived from other keys)."""
         return self._given
+
+    @property
+    def timestep_auto(self) -> bool:
+        """True if solver.timestep is "auto" (or was, and is now resolved to a number)."""
+        return self._auto
+
+    def with_resolved_timestep(self, dt: float) -> Config:
+        """This configuration with its "auto" step resolved to ``dt`` seconds."""
+        if not self._auto:
+            raise ValueError("solver.timestep is not \"auto\"")
+        new = Config({**{k: self._values[k] for k in self._given}, "solver.timestep": float(dt)})
+        new._auto = True
+        return new
 
     def to_dict(self) -> dict[str, Any]:
         """Nested ``{section: {key: value}}``, as in the TOML file."""
@@ -414,6 +446,8 @@ class Config(Mapping[str, Any]):
             for s in sections:
                 node = node.setdefault(s, {})
             node[name] = value
+            if key == "solver.timestep" and self._auto:
+                node["timestep_auto"] = True  # the step shown was chosen by "auto"
         return tree
 
     def to_toml(self) -> str:
@@ -423,8 +457,14 @@ class Config(Mapping[str, Any]):
         for section, table in tree.items():
             lines.append(f"\n[{section}]")
             for name, value in table.items():
-                p = _BY_KEY[f"{section}.{name}"]
+                key = f"{section}.{name}"
+                if key == _AUTO_NOTE:
+                    continue
+                p = _BY_KEY[key]
                 unit = f"  # {p.unit}, {p.source}" if p.unit else f"  # {p.source}"
+                if key == "solver.timestep" and self._auto:
+                    value, unit = AUTO, (f"  # s, resolved to {value:g} s" if value != AUTO
+                                         else "  # s, resolved per configuration")
                 lines.append(f"{name} = {_toml_value(value)}{unit}")
         return "\n".join(lines) + "\n"
 

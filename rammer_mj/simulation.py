@@ -28,7 +28,7 @@ from hydraulics import LinearCircuit, RotaryCircuit
 from .config import Config, load_config
 from .model import Handles, build_model
 from .results import TrialResult, make_result
-from .stability import check_timestep
+from .stability import check_timestep, resolve_timestep
 
 __all__ = ["run_trial", "Simulation", "REASONS"]
 
@@ -247,7 +247,7 @@ def run_trial(config: Config | None = None, engine: str = "mujoco", *, offload: 
 
     ``progress(t, t_max)`` is called now and then with the simulated time.
     """
-    cfg = config if config is not None else load_config()
+    cfg = resolve_timestep(config if config is not None else load_config())  # engines take numbers
     if engine == "mujoco":
         return Simulation(cfg, offload=offload).run(progress)
     if engine == "reference":

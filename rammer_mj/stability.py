@@ -18,6 +18,11 @@ Three checks, each with a message naming the key and the largest step allowed:
 
 Between 8 and 30 steps a half-period the ram runs with a warning: a few per
 cent less accurate (k = 1e8 N/m at 0.1 ms: 10 steps, 2 %).
+
+``solver.timestep = "auto"`` takes the largest step these limits allow with a
+margin, capped where the accuracy benchmark shows the error negligible
+(:func:`auto_timestep`); :func:`resolve_timestep` turns it into a number before
+a configuration reaches an engine.
 """
 
 from __future__ import annotations
@@ -27,9 +32,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .config import Config, ConfigError
+from .config import AUTO, Config, ConfigError
 
-__all__ = ["StepLimits", "step_limits", "check_timestep", "linearised_system"]
+__all__ = ["StepLimits", "auto_timestep", "check_timestep", "linearised_system",
+           "resolve_timestep", "step_limits"]
+
+# solver.timestep = "auto" (issue 10 §3).  bench/bench_sweep.py measures what it costs:
+# on the validation cases (rammer_mj.validation.CASES) every summary figure at 3.5e-4 s is
+# within 0.12 % of the 1e-4 s trial's (the end velocity within 0.006 %), 3× faster.
+AUTO_STEP_MAX = 3.5e-4        # s
+AUTO_MARGIN = 0.9             # of the eq. 16 and RK4 limits
+AUTO_STEPS_PER_PULSATION = 100
 
 STEPS_PER_PULSATION = 20
 STEPS_PER_CONTACT = 30   # steps over half a period of the engaged linkage: below, a warning
@@ -38,17 +51,39 @@ MIN_STEPS_PER_CONTACT = 8  # below this the contact is not resolved at all: refu
 
 @dataclass(frozen=True)
 class StepLimits:
-    f_max: float          # Hz, highest natural frequency of the undamped linearised system
-    dt_eq16: float        # s, 1/(π f_max)  (eq. 16)
-    dt_rk4: float         # s, largest step with every |R(λΔt)| ≤ 1
-    dt_pulsation: float   # s, 1/(20 f_p)
-    dt_contact: float     # s, half-period of the engaged linkage / 8 (refused beyond)
-    dt_contact_good: float  # s, half-period / 30 (a warning beyond)
+    """The time steps a configuration can take; every field carries its unit in its name."""
+
+    f_max_hz: float            # highest natural frequency of the undamped linearised system
+    dt_eq16_s: float           # 1/(π f_max)  (eq. 16)
+    dt_rk4_s: float            # largest step with every |R(λΔt)| ≤ 1
+    dt_pulsation_s: float      # 1/(20 f_p)
+    dt_contact_s: float        # half-period of the engaged linkage / 8 (refused beyond)
+    dt_contact_good_s: float   # half-period / 30 (a warning beyond)
+    dt_auto_s: float           # what solver.timestep = "auto" takes (see auto_timestep)
     warnings: tuple[str, ...] = field(default=())
 
     @property
-    def dt_max(self) -> float:
-        return min(self.dt_eq16, self.dt_rk4, self.dt_pulsation, self.dt_contact)
+    def dt_max_s(self) -> float:
+        """The largest step that is not refused."""
+        return min(self.dt_eq16_s, self.dt_rk4_s, self.dt_pulsation_s, self.dt_contact_s)
+
+    # The names before units were spelt out (kept for callers of the public API).
+    f_max = property(lambda self: self.f_max_hz)
+    dt_eq16 = property(lambda self: self.dt_eq16_s)
+    dt_rk4 = property(lambda self: self.dt_rk4_s)
+    dt_pulsation = property(lambda self: self.dt_pulsation_s)
+    dt_contact = property(lambda self: self.dt_contact_s)
+    dt_contact_good = property(lambda self: self.dt_contact_good_s)
+    dt_max = property(lambda self: self.dt_max_s)
+
+    def __repr__(self) -> str:
+        def ms(x: float) -> str:
+            return "∞" if math.isinf(x) else f"{x * 1e3:.4g} ms"
+        return (f"StepLimits(f_max {self.f_max_hz:.4g} Hz; Δt ≤ {ms(self.dt_eq16_s)} (eq. 16), "
+                f"{ms(self.dt_rk4_s)} (RK4), {ms(self.dt_pulsation_s)} (pulsation), "
+                f"{ms(self.dt_contact_s)} (linkage; ≤ {ms(self.dt_contact_good_s)} without a "
+                f"warning); auto {ms(self.dt_auto_s)}"
+                + (f"; {len(self.warnings)} warning(s)" if self.warnings else "") + ")")
 
 
 def linearised_system(cfg: Config, *, damped: bool = True) -> np.ndarray:
@@ -101,19 +136,20 @@ def linearised_system(cfg: Config, *, damped: bool = True) -> np.ndarray:
     return A
 
 
-def _rk4_gain(z: np.ndarray) -> np.ndarray:
-    return np.abs(1 + z + z**2 / 2 + z**3 / 6 + z**4 / 24)
+def _rk4_gain(z: complex) -> float:
+    return abs(1 + z * (1 + z * (0.5 + z * (1 / 6 + z / 24))))
 
 
 def _largest_stable_step(eig: np.ndarray) -> float:
-    eig = eig[np.abs(eig) > 1e-12]
-    if eig.size == 0:
+    # plain complex arithmetic: six eigenvalues, where numpy's per-call cost would dominate
+    lams = [complex(x) for x in eig if abs(x) > 1e-12]
+    if not lams:
         return math.inf
 
     def stable(dt: float) -> bool:
-        return bool(np.all(_rk4_gain(eig * dt) <= 1.0 + 1e-12))
+        return all(_rk4_gain(lam * dt) <= 1.0 + 1e-12 for lam in lams)
 
-    lo, hi = 0.0, 2.83 / np.abs(eig).max()   # RK4's region lies within |z| < 2.83
+    lo, hi = 0.0, 2.83 / max(abs(x) for x in lams)   # RK4's region lies within |z| < 2.83
     if stable(hi):
         return hi
     for _ in range(60):
@@ -143,20 +179,71 @@ def step_limits(cfg: Config) -> StepLimits:
     w_link = math.sqrt(cfg["mechanics.linkage_stiffness"] * (1 / m_r + 1 / m_s))
     half = math.pi / w_link
     dt_contact, dt_good = half / MIN_STEPS_PER_CONTACT, half / STEPS_PER_CONTACT
+    dt_auto = _auto_step(dt16, dt_rk4, f_p, amp, dt_good)
     warnings = []
     dt = cfg["solver.timestep"]
+    if dt == AUTO:
+        dt = dt_auto
     if dt_good < dt <= dt_contact:
         warnings.append(
             f"solver.timestep = {dt:g} s resolves the engaged linkage (half-period "
             f"{half * 1e3:.3g} ms) in only {half / dt:.0f} steps; expect errors of a few %; "
             f"solver.timestep ≤ {dt_good:.2g} s resolves it")
-    return StepLimits(f_max, dt16, dt_rk4, dt_pulse, dt_contact, dt_good, tuple(warnings))
+    return StepLimits(float(f_max), float(dt16), float(dt_rk4), float(dt_pulse),
+                      float(dt_contact), float(dt_good), float(dt_auto), tuple(warnings))
+
+
+def _auto_step(dt16: float, dt_rk4: float, f_p: float, amp: float, dt_good: float) -> float:
+    """The step "auto" takes: the smallest of the limits below, to two significant digits down.
+
+    - AUTO_MARGIN of the eq. 16 and RK4 limits: the linearisation is taken at the stiffest
+      state, but it is a linearisation;
+    - the linkage resolved without a warning (STEPS_PER_CONTACT steps a half-period);
+    - AUTO_STEPS_PER_PULSATION steps a period of the source pulsation;
+    - AUTO_STEP_MAX, where the accuracy benchmark shows the error negligible.
+    """
+    limits = [AUTO_STEP_MAX, AUTO_MARGIN * dt16, AUTO_MARGIN * dt_rk4, dt_good]
+    if f_p > 0 and amp > 0:
+        limits.append(1.0 / (AUTO_STEPS_PER_PULSATION * f_p))
+    dt = min(limits)
+    if not (dt > 0 and math.isfinite(dt)):
+        return dt
+    exp = math.floor(math.log10(dt)) - 1
+    return float(f"{math.floor(dt / 10.0**exp + 1e-9)}e{exp}")   # 3.364e-4 -> 3.3e-4
+
+
+def auto_timestep(cfg: Config) -> float:
+    """The step ``solver.timestep = "auto"`` resolves to for ``cfg`` [s]."""
+    return step_limits(cfg).dt_auto_s
+
+
+def resolve_timestep(cfg: Config) -> Config:
+    """``cfg`` with an "auto" step replaced by its number (``cfg`` itself otherwise).
+
+    Engines take a number; every entry point that runs a trial resolves first.  The
+    resolved Config remembers it was "auto" (``cfg.timestep_auto``; its ``to_dict()``
+    says ``timestep_auto = true`` beside the step).
+    """
+    if cfg["solver.timestep"] != AUTO:
+        return cfg
+    dt = auto_timestep(cfg)
+    try:
+        return cfg.with_resolved_timestep(dt)
+    except ConfigError as err:  # e.g. a duration shorter than 10 of the steps "auto" found
+        raise ConfigError(f"{err} (solver.timestep = \"auto\" resolved to {dt:.3g} s)",
+                          err.key) from None
 
 
 def check_timestep(cfg: Config) -> StepLimits:
-    """Refuse a step that breaks eq. 16, RK4 stability or the pulsation's resolution."""
+    """Refuse a step that breaks eq. 16, RK4 stability or the pulsation's resolution.
+
+    An "auto" step is checked as the number it resolves to.
+    """
     lim = step_limits(cfg)
     dt = cfg["solver.timestep"]
+    if dt == AUTO:
+        resolve_timestep(cfg)   # refuses what the resolved step makes invalid
+        dt = lim.dt_auto_s
     if dt > lim.dt_eq16:
         raise ConfigError(
             f"config: solver.timestep = {dt:g} s breaks eq. 16 (Δt ≤ 1/(π f_max), "
