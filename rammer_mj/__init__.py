@@ -15,8 +15,8 @@ from .config import PARAMS, Config, ConfigError, load_config
 from .model import MODEL_PATH, build_model, build_spec
 from .results import COLUMNS, TABLE1_SEPARATE_PROJECTILE, TrialResult, verdict
 from .simulation import REASONS, Simulation, run_trial
-from .stability import check_timestep, step_limits
-from .sweep import sweep  # noqa: E402 - the function; the module stays importable by name
+from .stability import check_timestep, resolve_timestep, step_limits
+from .sweep import sweep  # the function; the module stays importable by name (importlib)
 
 __version__ = "0.1.0"
 
@@ -34,6 +34,7 @@ __all__ = [
     "build_spec",
     "check_timestep",
     "load_config",
+    "resolve_timestep",
     "run_trial",
     "step_limits",
     "sweep",

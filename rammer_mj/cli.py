@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from .config import PARAMS, ConfigError, load_config
+from .output import out_arg
 from .results import check_out_dir
 
 __all__ = ["main", "build_parser", "config_from_args", "add_config_options", "Progress",
@@ -28,10 +29,21 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: {message}; see `{self.prog} --help`\n")
 
 
+class _SetAction(argparse.Action):
+    """--set KEY=VALUE; ``--set KEY VALUE`` (a space for the '=') is named as the slip it is."""
+
+    def __call__(self, parser, namespace, value, option_string=None):
+        if "=" not in value:
+            raise argparse.ArgumentError(
+                self, f"{value!r} has no '='; write KEY=VALUE as one word, "
+                      f"e.g. --set {value.strip() or 'mechanics.elevation_deg'}=<value>")
+        setattr(namespace, self.dest, [*(getattr(namespace, self.dest) or []), value])
+
+
 def add_config_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--config", metavar="FILE.toml",
                    help="configuration file (TOML, MODEL.md §5 keys)")
-    p.add_argument("--set", metavar="KEY=VALUE", action="append", default=[], dest="overrides",
+    p.add_argument("--set", metavar="KEY=VALUE", action=_SetAction, default=[], dest="overrides",
                    help="override one key, e.g. --set mechanics.elevation_deg=45 (repeatable)")
 
 
@@ -137,8 +149,7 @@ def cmd_keys(args: argparse.Namespace) -> int:
 # Subcommands that live elsewhere register themselves through these hooks
 # (module, function): imported lazily so `rammer-mj trial` needs no viser or dask.
 _PLUGINS: list[tuple[str, str]] = [
-    ("rammer_mj.compare", "register"),
-    ("rammer_mj.sweep", "register"),
+    ("rammer_mj.studies.cli", "register"),    # compare, sweep
     ("rammer_mj.staticforce", "register"),
     ("viewer.cli", "register"),
 ]
@@ -154,7 +165,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--engine", choices=("mujoco", "reference"), default="mujoco",
                    help="mujoco (the simulation, default) or reference "
                         "(independent Radau solution)")
-    p.add_argument("--out", metavar="DIR", help="output folder (default rammer-runs/trial-<time>)")
+    p.add_argument("--out", metavar="DIR", type=out_arg,
+                   help="output folder (default rammer-runs/trial-<time>)")
     p.add_argument("--every", type=int, default=1, metavar="N",
                    help="write every N-th step to timeseries.csv (default 1)")
     p.add_argument("--no-plot", action="store_true", help="skip ram.png")

@@ -3,16 +3,16 @@
 from __future__ import annotations
 
 import io
-from collections.abc import Sequence
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from .results import TABLE1_SEPARATE_PROJECTILE, TrialResult  # noqa: E402
+from .results import TrialResult  # noqa: E402
+from .table1 import TABLE1_SEPARATE_PROJECTILE  # noqa: E402
 
-__all__ = ["plot_ram", "plot_compare"]
+__all__ = ["plot_ram"]  # plot_compare: rammer_mj.studies.plot_compare (still importable here)
 
 
 def _title(r: TrialResult) -> str:
@@ -79,31 +79,9 @@ def plot_ram(r: TrialResult) -> bytes:
     return _png(fig)
 
 
-_STYLES = ("-", "--", ":", "-.")
+def __getattr__(name: str):
+    if name == "plot_compare":  # moved to the studies package (compare.png)
+        from .studies.plot_compare import plot_compare
 
-
-def plot_compare(columns: Sequence[Sequence[TrialResult]]) -> bytes:
-    """One column per motor (velocities above, pressures below, Figs. 5–8);
-    several elevations in a column are told apart by line style."""
-    n = len(columns)
-    fig, axes = plt.subplots(2, n, figsize=(6.2 * n, 6.8), sharex=True, sharey="row",
-                             constrained_layout=True, squeeze=False)
-    for k, results in enumerate(columns):
-        col = axes[:, k]
-        many = len(results) > 1
-        for q, r in enumerate(results):
-            j = r.summary["config"]["mechanics"]["elevation_deg"]
-            _panels(col, r, label=f"{j:g}°" if many else "", style=_STYLES[q % len(_STYLES)],
-                    annotate=not many)
-        _decorate(*col)
-        r0 = results[0]
-        if many:
-            col[0].set_title(f"{r0.summary['motor']} motor", fontsize=10)
-        else:
-            col[0].set_title(_title(r0), fontsize=10)
-    t_end = max(r["t"][-1] for results in columns for r in results)
-    axes[1, 0].set_xlim(0, t_end * 1.02)
-    axes[1, 0].annotate("grey dotted: clearance taken up; black dashed: end position"
-                        + (" (one per elevation)" if any(len(c) > 1 for c in columns) else ""),
-                        (0.01, 0.02), xycoords="axes fraction", fontsize=7, color="0.4")
-    return _png(fig)
+        return plot_compare
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -6,19 +6,23 @@ Both engines (MuJoCo and the reference) produce a :class:`TrialResult` through
 
 from __future__ import annotations
 
-import json
-import math
-import os
-import shutil
-import tempfile
-import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .config import Config, ConfigError
+from .config import Config
+
+# The file writing moved to rammer_mj.output; these names stay importable from here.
+from .output import (  # noqa: F401
+    _jsonable,
+    check_out_dir,
+    timeseries_csv,
+    write_atomic,
+    write_files,
+    write_trial,
+)
 from .table1 import TABLE1_SEPARATE_PROJECTILE, verdict
 
 __all__ = [
@@ -87,130 +91,12 @@ class TrialResult:
         return bool(self.summary["rammed"])
 
     def write(self, out: str | Path, *, every: int = 1, plot: bool = True) -> Path:
-        """Write timeseries.csv, summary.json and ram.png into ``out``.
+        """Write timeseries.csv, summary.json and ram.png as the whole folder ``out``.
 
-        Everything is rendered in memory first; then each file is written
-        atomically (see :func:`write_files`), so a failure leaves no half file
-        and, for a new folder, no folder at all.
+        Everything is rendered in memory first, then written atomically, an
+        earlier trial's folder replaced as a whole (see :mod:`rammer_mj.output`).
         """
-        files = {"timeseries.csv": timeseries_csv(self.series, every),
-                 "summary.json": json.dumps(_jsonable(self.summary), indent=2) + "\n"}
-        if plot:
-            from .plots import plot_ram  # matplotlib only when asked for
-
-            files["ram.png"] = plot_ram(self)
-        return write_files(out, files)
-
-
-def check_out_dir(out: str | Path) -> Path:
-    """Refuse, before any work, an output folder that cannot be made or written."""
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"--out {out}: exists and is not a folder; give a folder path")
-    probe = out
-    while not probe.exists():
-        probe = probe.parent
-    if not probe.is_dir():
-        raise ConfigError(f"--out {out}: {probe} is not a folder; give a folder path")
-    if not os.access(probe, os.W_OK | os.X_OK):
-        raise ConfigError(f"--out {out}: cannot write in {probe}; choose another folder")
-    return out
-
-
-def write_files(out: str | Path, files: dict[str, str | bytes]) -> Path:
-    """Write rendered files into ``out``: all or, for a new folder, nothing.
-
-    A new folder is filled under a temporary name beside it and renamed into
-    place; in an existing folder every file is first written under a temporary
-    name, and only when all are written are they renamed over the old ones.
-    """
-    out = Path(out)
-    if out.is_dir():
-        for name in files:
-            if (out / name).is_dir():
-                raise IsADirectoryError(21, "Is a directory", str(out / name))
-        staged: list[tuple[Path, Path]] = []
-        try:
-            for name, content in files.items():
-                staged.append((_write_temp(out / name, content), out / name))
-            for tmp, final in staged:
-                os.replace(tmp, final)
-        finally:
-            for tmp, _ in staged:
-                tmp.unlink(missing_ok=True)
-        return out
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.", suffix=".tmp"))
-    try:
-        os.chmod(tmp, 0o777 & ~_umask())
-        for name, content in files.items():
-            write_atomic(tmp / name, content)
-        os.rename(tmp, out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    return out
-
-
-def timeseries_csv(series: dict[str, np.ndarray], every: int = 1) -> str:
-    """CSV text of the series, every ``every``-th row and always the last one."""
-    names = list(series)
-    n = len(series["t"])
-    rows = np.arange(0, n, every)
-    if n and rows[-1] != n - 1:
-        rows = np.append(rows, n - 1)
-    data = np.column_stack([np.asarray(series[name], dtype=float)[rows] for name in names])
-    header = ",".join(names)
-    lines = [header]
-    lines.extend(",".join(f"{v:.9g}" for v in row) for row in data)
-    return "\n".join(lines) + "\n"
-
-
-def _umask() -> int:
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
-
-
-def _write_temp(path: Path, content: str | bytes) -> Path:
-    """Write ``content`` to a fresh temporary file beside ``path``; return its name."""
-    data = content.encode("utf-8") if isinstance(content, str) else content
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.{uuid.uuid4().hex[:8]}.tmp")
-    # os.open applies the umask to 0o666: the file gets the user's usual mode
-    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    return tmp
-
-
-def write_atomic(path: Path, content: str | bytes) -> None:
-    """Write via a temporary file in the same folder and rename it into place."""
-    path = Path(path)
-    tmp = _write_temp(path, content)
-    try:
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-
-
-def _jsonable(obj: Any) -> Any:
-    if isinstance(obj, dict):
-        return {k: _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, (np.floating, float)):
-        x = float(obj)
-        return x if math.isfinite(x) else None
-    if isinstance(obj, np.integer):
-        return int(obj)
-    if isinstance(obj, np.bool_):
-        return bool(obj)
-    return obj
+        return write_trial(self, out, every=every, plot=plot)
 
 
 # A linkage compressed further than this is no flexible linkage but a rammer

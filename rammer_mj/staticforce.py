@@ -18,12 +18,11 @@ from __future__ import annotations
 import io
 import math
 from collections.abc import Iterable, Sequence
-from pathlib import Path
 from typing import Any
 
 from .config import PROJECTILE_PRESETS, Config, ConfigError, load_config
 from .model import GRAVITY
-from .results import write_atomic
+from .output import check_out_dir, out_arg, write_files
 
 __all__ = [
     "PROJECTILES",
@@ -193,20 +192,15 @@ def cmd_static_force(args) -> int:
         cfg = cfg.replace({"mechanics.tray_friction": args.friction})
     friction = cfg["mechanics.tray_friction"]
     elevations = parse_elevations(args.elevation)
+    out = check_out_dir(args.out if args.out is not None else default_out("static-force"),
+                        kind="static-force")
     checks = _check_points(cfg, elevations, friction) if args.check else []
     rows = static_force_table(elevations, friction)
-    out = Path(args.out) if args.out else default_out("static-force")
     cols = ["elevation_deg", *(p[0] for p in PROJECTILES)]
     csv = ",".join(cols) + "\n" + "".join(
         ",".join(repr(r[c]) for c in cols) + "\n" for r in rows)
     png = plot_static_force(rows, friction, checks)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        raise ConfigError(f"cannot create {out}: {err.strerror or err}; "
-                          "choose another --out") from None
-    write_atomic(out / "static_force.csv", csv)
-    write_atomic(out / "static_force.png", png)
+    write_files(out, {"static_force.csv": csv, "static_force.png": png}, kind="static-force")
     if not args.quiet:
         print(f"Fig. 4: static resisting force G(sin j + f cos j), f = {friction:g}, "
               f"g = {GRAVITY:g} m/s²")
@@ -246,7 +240,7 @@ def register(subparsers) -> None:
     p.add_argument("--check", action="store_true",
                    help="also push the shell in the MuJoCo model at three elevations and "
                         "compare (exit 1 if off by more than 1 %%)")
-    p.add_argument("--out", metavar="DIR",
+    p.add_argument("--out", metavar="DIR", type=out_arg,
                    help="output folder (default rammer-runs/static-force-<time>)")
     p.add_argument("--quiet", "-q", action="store_true", help="no table on the screen")
     p.set_defaults(func=cmd_static_force)
