@@ -90,7 +90,8 @@ def compare_figure(columns: Sequence[Sequence[TrialResult]]):
     axes[1, 0].set_ylabel("pressure [MPa]")
     t_end = max((r["t"][-1] for results in columns for r in results), default=1.0)
     axes[1, 0].set_xlim(0.0, t_end * 1.02)
-    axes[0, 0].set_ylim(bottom=0.0)
+    axes[0, 0].set_ylim(bottom=min(0.0, *(float(min(r["v_shell"].min(), r["v_rammer"].min()))
+                                          for results in columns for r in results)))
     axes[1, 0].set_ylim(bottom=min(0.0, *(float(min(r["p1"].min(), r["p2"].min())) / 1e6
                                           for results in columns for r in results)))
 

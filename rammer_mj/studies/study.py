@@ -16,7 +16,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from ..config import AUTO, Config, ConfigError, param
+from ..config import AUTO, Config, ConfigError, _coerce, param
 from .design import SAMPLINGS, grid, monte_carlo, normalize
 from .rows import row_columns
 from .vary import parse_vary, vary_error
@@ -103,6 +103,11 @@ class Study:
                     raise bad(f"trial {i}: {str(err).removeprefix('config: ')}") from None
                 if v is None and p.kind != "optional":
                     raise bad(f"trial {i}: {k} is null")
+                if v is not None:
+                    try:
+                        _coerce(p, v)
+                    except ConfigError as err:
+                        raise bad(f"trial {i}: {str(err).removeprefix('config: ')}") from None
         meta = {k: v for k, v in doc.items() if k not in ("format", "mode", "keys", "base",
                                                           "trials")}
         try:
