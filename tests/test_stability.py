@@ -87,3 +87,107 @@ def test_the_rk4_limit_is_where_the_simulation_really_blows_up(monkeypatch, tmp_
         assert np.abs(r["v_rammer"][:n] - ref["v_rammer"][:n]).max() < 1e-3
     else:
         assert not tame
+
+
+# ---------------------------------------------------------------------------------------------
+# solver.timestep = "auto" (issue 10 §3)
+
+from rammer_mj.stability import (  # noqa: E402
+    AUTO_MARGIN,
+    AUTO_STEP_MAX,
+    auto_timestep,
+    resolve_timestep,
+)
+from rammer_mj.validation import BOUNDS, engine_errors  # noqa: E402
+
+AUTO_CASES = [{}, {"motor": "rotary"}, {"mechanics.linkage_stiffness": 1e7},
+              {"linear.damping": 3e5}, {"source.pulsation_frequency": 400.0},
+              {"motor": "rotary", "rotary.rotor_inertia": 1e-5}]
+
+
+@pytest.mark.parametrize("over", AUTO_CASES)
+def test_auto_is_the_largest_step_the_checks_allow_with_a_margin(over):
+    cfg = load_config(overrides={**over, "solver.timestep": "auto"})
+    lim = step_limits(cfg)
+    dt = auto_timestep(cfg)
+    bound = min(AUTO_STEP_MAX, AUTO_MARGIN * lim.dt_eq16_s, AUTO_MARGIN * lim.dt_rk4_s,
+                lim.dt_contact_good_s, 1 / (100 * cfg["source.pulsation_frequency"]))
+    assert 0.9 * bound <= dt <= bound            # two significant digits, rounded down
+    assert float(f"{dt:.2g}") == dt
+    check_timestep(cfg.replace({"solver.timestep": dt}))   # refused by nothing
+    assert check_timestep(cfg).warnings == ()              # not even warned about
+
+
+def test_auto_reaches_the_engines_as_a_number_and_every_output_says_it_was_auto(tmp_path):
+    cfg = load_config(overrides={"solver.timestep": "auto", "solver.duration": 0.3})
+    assert cfg["solver.timestep"] == "auto" and cfg.timestep_auto
+    for engine in ("mujoco", "reference"):
+        r = run_trial(cfg, engine=engine)
+        assert r.config["solver.timestep"] == 3.3e-4 and r.config.timestep_auto
+        assert r.summary["config"]["solver"]["timestep"] == 3.3e-4
+        assert r.summary["config"]["solver"]["timestep_auto"] is True
+        assert r["t"][1] == pytest.approx(3.3e-4)
+    # a resolved configuration changed anew resolves anew (the rotary motor takes 3.5e-4)
+    resolved = resolve_timestep(cfg)
+    assert resolved.replace({"motor": "rotary"})["solver.timestep"] == "auto"
+    assert resolve_timestep(resolved.replace({"motor": "rotary"}))["solver.timestep"] == 3.5e-4
+    # its TOML says "auto" again, and so does its summary's config read back
+    assert load_config_text(resolved.to_toml())["solver.timestep"] == "auto"
+    from rammer_mj import Config
+
+    flat = {f"{s}.{k}": v for s, t in resolved.to_dict().items() if isinstance(t, dict)
+            for k, v in t.items()}
+    assert Config({**flat, "motor": "linear"})["solver.timestep"] == "auto"
+    # a number stays a number
+    fixed = load_config()
+    assert resolve_timestep(fixed) is fixed
+    assert not load_config().timestep_auto and load_config().to_dict()["solver"] == {
+        "timestep": 1e-4, "duration": 6.0}
+
+
+def load_config_text(text):
+    import tempfile
+    from pathlib import Path
+
+    with tempfile.TemporaryDirectory() as d:
+        p = Path(d) / "c.toml"
+        p.write_text(text)
+        return load_config(p)
+
+
+@pytest.mark.parametrize("motor", ["linear", "rotary"])
+def test_the_auto_step_gives_the_paper_step_result_and_the_reference_agrees(motor):
+    """The accuracy the auto step is chosen by: negligible against Δt = 1e-4 s."""
+    base = load_config(overrides={"motor": motor, "control.mode": "ram"})
+    auto = base.replace({"solver.timestep": "auto"})
+    a, p = run_trial(auto), run_trial(base)
+    assert a.config["solver.timestep"] > 3e-4
+    assert abs(a.summary["v_shell_end"] / p.summary["v_shell_end"] - 1) < 1e-4    # 0.01 %
+    assert abs(a.summary["t_ram"] - p.summary["t_ram"]) < 1e-4
+    for k in ("p1_max", "p2_max", "p1_mean_steady", "q_supply_mean"):
+        assert abs(a.summary[k] / p.summary[k] - 1) < 2e-3, k
+    ref = run_trial(auto, engine="reference")
+    e = engine_errors(a, ref)
+    assert all(e[k] <= BOUNDS[k] for k in e), e
+
+
+def test_auto_with_too_short_a_duration_names_both_keys():
+    with pytest.raises(ConfigError) as err:
+        resolve_timestep(load_config(overrides={"solver.timestep": "auto",
+                                                "solver.duration": 0.002}))
+    assert "solver.duration" in str(err.value) and '"auto" resolved to' in str(err.value)
+
+
+def test_a_word_that_is_not_auto_is_refused():
+    with pytest.raises(ConfigError, match='"auto" or a number > 0 and ≤ 0.01 s'):
+        load_config(overrides={"solver.timestep": "fast"})
+
+
+def test_step_limits_is_typed_and_says_its_units():
+    lim = step_limits(load_config())
+    for name in ("f_max_hz", "dt_eq16_s", "dt_rk4_s", "dt_pulsation_s", "dt_contact_s",
+                 "dt_contact_good_s", "dt_auto_s"):
+        assert type(getattr(lim, name)) is float, name
+    assert lim.dt_rk4 == lim.dt_rk4_s and lim.f_max == lim.f_max_hz      # the old names
+    text = repr(lim)
+    assert "Hz" in text and "ms (RK4)" in text and "auto 0.33 ms" in text
