@@ -5,9 +5,10 @@ Run it as is from the repository (or anywhere rammer-mj is installed)::
     python examples/elevation_study.py            # results in rammer-runs/elevation-study
     python examples/elevation_study.py OUT_DIR
 
-It runs 16 trials (8 elevations x 2 motors) in parallel processes, prints a
-table, and writes OUT_DIR/results.csv, study.json, sweep.png (and
-results.parquet if pyarrow is installed).  Running it again on the same folder
+It runs 16 trials (8 elevations x 2 motors) in parallel processes, at
+solver.timestep = "auto" (the largest accurate step), prints a table, and
+writes OUT_DIR/results.csv, study.json, sweep.png (and results.parquet if
+pyarrow is installed).  Running it again on the same folder
 only runs what is missing (``resume=True``), so an interrupted study is
 completed rather than repeated.  The same study from the shell::
 
@@ -18,7 +19,7 @@ import sys
 from pathlib import Path
 
 import rammer_mj
-from rammer_mj.sweep import sweep
+from rammer_mj.studies import sweep
 
 
 def main(out: Path) -> int:
@@ -28,8 +29,7 @@ def main(out: Path) -> int:
         {"mechanics.elevation_deg": "0:70:10", "motor": ["linear", "rotary"]},
         out=out,
         resume=True,      # keep what an earlier run of this script finished
-        as_frame=False,   # a list of dicts (a pandas DataFrame without this, if installed)
-    )
+    )                     # a Table: a list of row dicts (rows.to_pandas() for a DataFrame)
     lo, hi = rammer_mj.TABLE1_SEPARATE_PROJECTILE
     print(f"{'elevation':>9}  {'motor':6}  {'t_ram [s]':>9}  {'v_end [m/s]':>11}  verdict "
           f"(Table 1: {lo:g}-{hi:g} m/s)")

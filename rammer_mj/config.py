@@ -99,7 +99,7 @@ PARAMS: tuple[Param, ...] = (
     _f("mechanics.tray_friction", 0.15, "", "assumed", "shell-tray friction coefficient f", 0, 1.0),
     _f("mechanics.elevation_deg", 0.0, "°", "input", "elevation angle j", -5, 75),
     Param("mechanics.rammer_weight", True, "bool", "", "decided",
-          "include the rammer's own weight along the tray (false reproduces eq. 8)"),
+          "include the rammer's own weight along the tray (false: eq. 8's forces, without it)"),
     _f("mechanics.ram_length", 1.65, "m", "assumed", "shell travel to the end position L_ram",
        0, 100, lo_open=True),
     # below 10 kPa is no hydraulic drive; more likely MPa typed for Pa

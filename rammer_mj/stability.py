@@ -38,11 +38,14 @@ __all__ = ["StepLimits", "auto_timestep", "check_timestep", "linearised_system",
            "resolve_timestep", "step_limits"]
 
 # solver.timestep = "auto" (issue 10 §3).  bench/bench_sweep.py measures what it costs:
-# on the validation cases (rammer_mj.validation.CASES) every summary figure at 3.5e-4 s is
-# within 0.12 % of the 1e-4 s trial's (the end velocity within 0.006 %), 3× faster.
+# on every validation case (rammer_mj.validation.CASES) the auto-step trial's summary
+# figures are within 0.07 % of the 1e-4 s trial's, and within the accuracy bounds of the
+# reference engine (0.23 % of peak velocity pointwise at worst), about 3× faster.
 AUTO_STEP_MAX = 3.5e-4        # s
 AUTO_MARGIN = 0.9             # of the eq. 16 and RK4 limits
 AUTO_STEPS_PER_PULSATION = 100
+AUTO_STEPS_PER_CONTACT = 60
+AUTO_STEPS_PER_DAMPING = 30
 
 STEPS_PER_PULSATION = 20
 STEPS_PER_CONTACT = 30   # steps over half a period of the engaged linkage: below, a warning
@@ -179,7 +182,9 @@ def step_limits(cfg: Config) -> StepLimits:
     w_link = math.sqrt(cfg["mechanics.linkage_stiffness"] * (1 / m_r + 1 / m_s))
     half = math.pi / w_link
     dt_contact, dt_good = half / MIN_STEPS_PER_CONTACT, half / STEPS_PER_CONTACT
-    dt_auto = _auto_step(dt16, dt_rk4, f_p, amp, dt_good)
+    c_link = cfg["mechanics.linkage_damping"]
+    tau_damp = 1.0 / (c_link * (1 / m_r + 1 / m_s)) if c_link > 0 else math.inf
+    dt_auto = _auto_step(dt16, dt_rk4, f_p, amp, half, tau_damp)
     warnings = []
     dt = cfg["solver.timestep"]
     if dt == AUTO:
@@ -193,16 +198,22 @@ def step_limits(cfg: Config) -> StepLimits:
                       float(dt_contact), float(dt_good), float(dt_auto), tuple(warnings))
 
 
-def _auto_step(dt16: float, dt_rk4: float, f_p: float, amp: float, dt_good: float) -> float:
+def _auto_step(dt16: float, dt_rk4: float, f_p: float, amp: float, half: float,
+               tau_damp: float) -> float:
     """The step "auto" takes: the smallest of the limits below, to two significant digits down.
 
     - AUTO_MARGIN of the eq. 16 and RK4 limits: the linearisation is taken at the stiffest
       state, but it is a linearisation;
-    - the linkage resolved without a warning (STEPS_PER_CONTACT steps a half-period);
+    - AUTO_STEPS_PER_CONTACT steps a half-period of the engaged linkage (twice what runs
+      without a warning: at 30 a very stiff linkage's end velocity is 0.5 % off);
+    - AUTO_STEPS_PER_DAMPING steps of the linkage damper's time constant m/c_RAM (the
+      damper letting go is an event inside a step: c_RAM = 2000 N·s/m at 0.33 ms is 1.2 %
+      off the reference pointwise, at 0.18 ms 0.4 %);
     - AUTO_STEPS_PER_PULSATION steps a period of the source pulsation;
     - AUTO_STEP_MAX, where the accuracy benchmark shows the error negligible.
     """
-    limits = [AUTO_STEP_MAX, AUTO_MARGIN * dt16, AUTO_MARGIN * dt_rk4, dt_good]
+    limits = [AUTO_STEP_MAX, AUTO_MARGIN * dt16, AUTO_MARGIN * dt_rk4,
+              half / AUTO_STEPS_PER_CONTACT, tau_damp / AUTO_STEPS_PER_DAMPING]
     if f_p > 0 and amp > 0:
         limits.append(1.0 / (AUTO_STEPS_PER_PULSATION * f_p))
     dt = min(limits)

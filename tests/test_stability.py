@@ -95,6 +95,8 @@ def test_the_rk4_limit_is_where_the_simulation_really_blows_up(monkeypatch, tmp_
 from rammer_mj.stability import (  # noqa: E402
     AUTO_MARGIN,
     AUTO_STEP_MAX,
+    AUTO_STEPS_PER_CONTACT,
+    AUTO_STEPS_PER_DAMPING,
     auto_timestep,
     resolve_timestep,
 )
@@ -102,7 +104,8 @@ from rammer_mj.validation import BOUNDS, engine_errors  # noqa: E402
 
 AUTO_CASES = [{}, {"motor": "rotary"}, {"mechanics.linkage_stiffness": 1e7},
               {"linear.damping": 3e5}, {"source.pulsation_frequency": 400.0},
-              {"motor": "rotary", "rotary.rotor_inertia": 1e-5}]
+              {"motor": "rotary", "rotary.rotor_inertia": 1e-5},
+              {"mechanics.linkage_damping": 2000.0}]
 
 
 @pytest.mark.parametrize("over", AUTO_CASES)
@@ -110,8 +113,16 @@ def test_auto_is_the_largest_step_the_checks_allow_with_a_margin(over):
     cfg = load_config(overrides={**over, "solver.timestep": "auto"})
     lim = step_limits(cfg)
     dt = auto_timestep(cfg)
+    m_r, m_s = cfg["mechanics.rammer_mass"], cfg["ammunition.projectile_mass"]
+    if cfg["motor"] == "rotary":
+        i = cfg["rotary.pinion_radius"]
+        m_r = cfg["rotary.rotor_inertia"] / i**2 + m_r
+    inv_m = 1 / m_r + 1 / m_s
+    half = math.pi / math.sqrt(cfg["mechanics.linkage_stiffness"] * inv_m)
+    c = cfg["mechanics.linkage_damping"]
     bound = min(AUTO_STEP_MAX, AUTO_MARGIN * lim.dt_eq16_s, AUTO_MARGIN * lim.dt_rk4_s,
-                lim.dt_contact_good_s, 1 / (100 * cfg["source.pulsation_frequency"]))
+                half / AUTO_STEPS_PER_CONTACT, 1 / (100 * cfg["source.pulsation_frequency"]),
+                1 / (c * inv_m) / AUTO_STEPS_PER_DAMPING if c else math.inf)
     assert 0.9 * bound <= dt <= bound            # two significant digits, rounded down
     assert float(f"{dt:.2g}") == dt
     check_timestep(cfg.replace({"solver.timestep": dt}))   # refused by nothing

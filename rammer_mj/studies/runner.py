@@ -21,7 +21,7 @@ from typing import Any
 
 from ..config import ConfigError
 from .executor import Pool
-from .study import Study, check_trials
+from .study import Study, base_inputs, check_trials
 from .trial import run_row
 
 __all__ = ["StudyInterrupted", "evaluate", "make_progress", "run_study"]
@@ -58,9 +58,11 @@ def evaluate(base: Mapping[str, Any], trials: Sequence[Mapping[str, Any]],
              fn: Callable[..., Any] = run_row, *args: Any, executor=None,
              workers: int | None = None, pool: Pool | None = None,
              progress: bool | None = False, desc: str = "trials", **kwargs: Any) -> list[Any]:
-    """``fn(dict(base), trial, *args, **kwargs)`` for every trial, in parallel; the results
-    in trial order.  ``fn`` is a module-level function (it crosses process boundaries)."""
-    base = dict(base)
+    """``fn(base, trial, *args, **kwargs)`` for every trial, in parallel; the results in
+    trial order.  ``fn`` is a module-level function (it crosses process boundaries); it gets
+    the keys the base sets (a Config's given keys), so what follows from a trial's inputs
+    follows them."""
+    base = base_inputs(base)
     p = _pool(executor, workers, pool)
     out: list[Any] = [None] * len(trials)
     bar = make_progress(len(trials), 0, progress, desc) if trials else None
@@ -136,7 +138,7 @@ def run_study(study: Study, executor=None, out: str | Path | None = None, *,
                     bar.set_postfix_str(f"{n_err} failed", refresh=False)
                 bar.update(1)
 
-        base = dict(study.base)
+        base = study.base_inputs()
         try:
             p.run(run_row, [(base, study.trials[i]) for i in todo], on_row)
         except KeyboardInterrupt:

@@ -21,8 +21,8 @@ from .design import SAMPLINGS, grid, monte_carlo, normalize
 from .rows import row_columns
 from .vary import parse_vary, vary_error
 
-__all__ = ["FORMAT", "MODES", "Study", "StudyFileError", "check_trials", "study_from_vary",
-           "with_auto_step"]
+__all__ = ["FORMAT", "MODES", "Study", "StudyFileError", "base_inputs", "check_trials",
+           "study_from_vary", "with_auto_step"]
 
 FORMAT = "rammer-mj sweep 2"
 _FORMATS = ("rammer-mj sweep 1", FORMAT)
@@ -59,18 +59,27 @@ class Study:
     def columns(self) -> list[str]:
         return row_columns(self.keys)
 
+    def base_inputs(self) -> dict[str, Any]:
+        """The keys the base configuration sets (the rest are defaults or follow from them).
+
+        A trial is these plus its own inputs, so what follows from a varied key
+        follows it: ``control.reverse_pressure`` from ``source.pressure_mean``, the
+        projectile mass from ``ammunition.preset``.
+        """
+        return base_inputs(self.base)
+
     def config(self, i: int) -> Config:
         """Trial ``i``'s configuration (its step still "auto" if the study's is)."""
-        return Config({**self.base, **self.trials[i]})
+        return Config({**self.base_inputs(), **self.trials[i]})
 
     def to_json(self) -> dict[str, Any]:
         return {"format": FORMAT, "mode": self.mode, **self.meta,
-                "keys": self.keys, "base": dict(self.base), "trials": self.trials}
+                "keys": self.keys, "base": self.base_inputs(), "trials": self.trials}
 
     def same(self, other: Study) -> bool:
         """The same trials on the same base (what --resume requires)."""
         def norm(s: Study):
-            return json.loads(json.dumps({"base": dict(s.base), "trials": s.trials}))
+            return json.loads(json.dumps({"base": s.base_inputs(), "trials": s.trials}))
         return norm(self) == norm(other)
 
     @classmethod
@@ -114,6 +123,13 @@ class Study:
             return cls(cfg, list(trials), mode, meta)
         except (ConfigError, TypeError, ValueError) as err:
             raise bad(f"its trials: {err}") from None
+
+
+def base_inputs(cfg: Mapping[str, Any]) -> dict[str, Any]:
+    """The keys a configuration sets: all of a plain mapping, a Config's given keys."""
+    if isinstance(cfg, Config):
+        return {k: cfg[k] for k in cfg.given}
+    return dict(cfg)
 
 
 def with_auto_step(base: Config, varied: Sequence[str] = ()) -> Config:

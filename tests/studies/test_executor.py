@@ -39,8 +39,12 @@ def test_map_keeps_order_in_process_and_in_a_pool():
 def test_a_pool_in_a_with_block_keeps_its_processes():
     with Pool(workers=2) as pool:
         a = set(pool.map(pid, range(8)))
+        own = pool._own
         b = set(pool.map(pid, range(8)))
-    assert os.getpid() not in a and a == b
+        assert pool._own is own                     # the same pool served both
+        procs = set(own._processes)
+    assert os.getpid() not in a and a | b <= procs
+    assert pool._own is None                        # and it ended with the block
 
 
 def test_a_dead_worker_stops_the_run_in_words():

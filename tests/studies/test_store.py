@@ -7,7 +7,6 @@ same table as before, byte for byte.
 
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 

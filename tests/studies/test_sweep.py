@@ -66,7 +66,8 @@ def test_small_grid_rows_match_single_trials(tmp_path):
     assert (tmp_path / "sweep.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     study = json.loads((tmp_path / "study.json").read_text())
     assert study["trials"] == expected
-    assert study["base"] == {**dict(cfg), "solver.timestep": "auto"}
+    # the keys the base sets: what follows from them is derived in each trial again
+    assert study["base"] == {"control.mode": "ram", "solver.timestep": "auto"}
     pq = need("pyarrow.parquet")
     assert pq.read_table(tmp_path / "results.parquet").to_pylist() == list(rows)
     _no_temp_files(tmp_path)
@@ -100,6 +101,20 @@ def test_the_step_is_auto_unless_the_user_sets_it():
     varied = sw.sweep(cfg, {"solver.timestep": "1e-4,auto"}, workers=1, progress=False)
     assert [r["solver.timestep"] for r in varied] == [1e-4, "auto"]
     assert [r["timestep"] for r in varied] == [1e-4, 3.3e-4]
+
+
+def test_what_follows_from_a_varied_key_follows_it_in_each_trial():
+    """The pressure switch follows the source pressure; a preset brings its mass."""
+    cfg = rammer_mj.load_config(overrides=SHORT)
+    study = sw.Study(cfg, sw.grid({"source.pressure_mean": [2e6, 4e6],
+                                   "ammunition.preset": ["152mm", "122mm"]}))
+    for i, t in enumerate(study.trials):
+        c = study.config(i)
+        assert c["control.reverse_pressure"] == pytest.approx(0.9 * t["source.pressure_mean"])
+        assert c["ammunition.projectile_mass"] == {"152mm": 43.5, "122mm": 21.76}[
+            t["ammunition.preset"]]
+    rows = sw.sweep(cfg, {"ammunition.preset": ["152mm", "122mm"]}, workers=1, progress=False)
+    assert all(r["error"] is None for r in rows)
 
 
 def test_the_optional_reverse_position_can_be_varied_with_none(tmp_path):
