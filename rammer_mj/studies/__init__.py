@@ -33,7 +33,7 @@ from .design import SAMPLINGS, MonteCarloSamples, grid, monte_carlo
 from .distributions import Choice, Normal, ScipyDistribution, Uniform
 from .executor import Pool, SweepError, TrialsLost
 from .rows import SUMMARY_COLUMNS, read_results, read_rows, table_csv
-from .runner import StudyInterrupted, evaluate, run_study
+from .runner import StudyInterrupted, evaluate, run_study, run_trials
 from .stats import outside_share, wilson_interval
 from .store import Store, read_study
 from .study import Study, StudyFileError, check_trials, study_from_vary, with_auto_step
@@ -45,6 +45,6 @@ __all__ = [
     "ScipyDistribution", "Store", "Study", "StudyFileError", "StudyInterrupted", "SweepError",
     "Table", "TrialsLost", "Uniform", "check_trials", "claims", "evaluate", "grid",
     "monte_carlo", "outside_share", "parse_vary", "read_results", "read_rows", "read_study",
-    "run_result", "run_row", "run_study", "study_from_vary", "sweep", "table_csv",
+    "run_result", "run_row", "run_study", "run_trials", "study_from_vary", "sweep", "table_csv",
     "wilson_interval", "with_auto_step", "worker_init",
 ]

@@ -24,7 +24,7 @@ from .executor import Pool
 from .study import Study, base_inputs, check_trials
 from .trial import run_row
 
-__all__ = ["StudyInterrupted", "evaluate", "make_progress", "run_study"]
+__all__ = ["StudyInterrupted", "evaluate", "make_progress", "run_study", "run_trials"]
 
 
 class StudyInterrupted(KeyboardInterrupt):
@@ -81,6 +81,58 @@ def evaluate(base: Mapping[str, Any], trials: Sequence[Mapping[str, Any]],
     return out
 
 
+def _run(study: Study, todo: Sequence[int], done: dict[int, dict[str, Any]], pool: Pool,
+         store, progress: bool | None, out: Path | None) -> None:
+    """Run trials ``todo`` of ``study`` on ``pool``; each row into ``done`` (and the store)."""
+    keys, columns = study.keys, study.columns
+    bar = make_progress(len(study.trials), len(done), progress) if todo else None
+    n_err = 0
+
+    def on_row(k: int, res: dict[str, Any]) -> None:
+        nonlocal n_err
+        i = todo[k]
+        trial = study.trials[i]
+        row: dict[str, Any] = {"index": i, **{c: trial.get(c) for c in keys}}
+        for c in columns[1 + len(keys):]:
+            row[c] = res.get(c)
+        done[i] = row
+        if store is not None:
+            store.append(row)
+        if row["error"]:
+            n_err += 1
+        if bar is not None:
+            if n_err:
+                bar.set_postfix_str(f"{n_err} failed", refresh=False)
+            bar.update(1)
+
+    base = study.base_inputs()
+    try:
+        pool.run(run_row, [(base, study.trials[i]) for i in todo], on_row)
+    except KeyboardInterrupt:
+        raise StudyInterrupted(len(done), len(study.trials), out) from None
+    finally:
+        if bar is not None:
+            bar.close()
+
+
+def run_trials(store, trials: Sequence[Mapping[str, Any]], pool: Pool, *,
+               progress: bool | None = False) -> list[dict[str, Any]]:
+    """Rows for ``trials`` (inputs): from the store where it has them, else run and stored.
+
+    For a study that grows as it goes (an optimiser's generations, a fit's
+    iterations): a trial not yet in the store's study is appended to it
+    (study.json rewritten), the missing ones run on ``pool``, each row appended
+    as it finishes; the rows come back in the order of ``trials``.  Opened with
+    ``resume=True``, a store finds what an earlier run finished, so nothing on
+    disk is computed again.
+    """
+    idx = store.extend(trials)
+    todo = [i for i in dict.fromkeys(idx) if i not in store.rows]
+    check_trials(store.study, todo)
+    _run(store.study, todo, store.rows, pool, store, progress, store.out)
+    return [store.rows[i] for i in idx]
+
+
 def run_study(study: Study, executor=None, out: str | Path | None = None, *,
               workers: int | None = None, resume: bool = False, progress: bool | None = None,
               plot: bool = True, on_start: Callable[[int, int], None] | None = None,
@@ -98,7 +150,6 @@ def run_study(study: Study, executor=None, out: str | Path | None = None, *,
 
     n = len(study.trials)
     p = _pool(executor, workers, pool)
-    keys, columns = study.keys, study.columns
     if out is None:
         if resume:
             raise ConfigError("resume needs the output folder; give --out DIR")
@@ -118,34 +169,7 @@ def run_study(study: Study, executor=None, out: str | Path | None = None, *,
         todo = [i for i in range(n) if i not in done]
         if on_start is not None:
             on_start(len(done), len(todo))
-        bar = make_progress(n, len(done), progress) if todo else None
-        n_err = 0
-
-        def on_row(k: int, res: dict[str, Any]) -> None:
-            nonlocal n_err
-            i = todo[k]
-            trial = study.trials[i]
-            row: dict[str, Any] = {"index": i, **{c: trial.get(c) for c in keys}}
-            for c in columns[1 + len(keys):]:
-                row[c] = res.get(c)
-            done[i] = row
-            if store is not None:
-                store.append(row)
-            if row["error"]:
-                n_err += 1
-            if bar is not None:
-                if n_err:
-                    bar.set_postfix_str(f"{n_err} failed", refresh=False)
-                bar.update(1)
-
-        base = study.base_inputs()
-        try:
-            p.run(run_row, [(base, study.trials[i]) for i in todo], on_row)
-        except KeyboardInterrupt:
-            raise StudyInterrupted(len(done), n, out) from None
-        finally:
-            if bar is not None:
-                bar.close()
+        _run(study, todo, done, p, store, progress, out)
         rows = [done[i] for i in range(n)]
         if store is not None:
             from .plot_sweep import plot_study

@@ -24,6 +24,7 @@ from typing import Any
 
 from ..config import ConfigError
 from ..output import fsync_dir, write_atomic
+from .design import normalize
 from .lock import FolderLock
 from .rows import csv_line, parquet_bytes, read_results, row_cells, table_csv
 from .study import Study, StudyFileError
@@ -33,6 +34,10 @@ __all__ = ["RESULTS_CSV", "RESULTS_PARQUET", "STUDY_JSON", "Store", "read_study"
 RESULTS_CSV = "results.csv"
 RESULTS_PARQUET = "results.parquet"
 STUDY_JSON = "study.json"
+
+
+def _canon(trial: Mapping[str, Any]) -> str:
+    return json.dumps(trial, sort_keys=True)
 
 
 def read_study(out: str | os.PathLike) -> Study:
@@ -68,11 +73,17 @@ class Store:
         self.json = self.out / STUDY_JSON
         self.lock = FolderLock(self.out)
         self.notes: list[str] = []       # what was found and done, one line each
+        self.rows: dict[int, dict[str, Any]] = {}   # the rows done, by trial index
         self._fh = None
 
     # -- opening ------------------------------------------------------------------------
-    def open(self, resume: bool) -> dict[int, dict[str, Any]]:
-        """Take the folder (lock), check what is there; return the rows already done."""
+    def open(self, resume: bool, grows: bool = False) -> dict[int, dict[str, Any]]:
+        """Take the folder (lock), check what is there; return the rows already done.
+
+        ``grows=True``: the study is one that :meth:`extend` adds to, so the folder may
+        hold more trials than this study's, as long as this study's come first; the
+        store then carries on with the folder's.
+        """
         out = self.out
         if out.exists() and not out.is_dir():
             raise ConfigError(f"--out {out}: exists and is not a folder; give a folder path")
@@ -85,12 +96,12 @@ class Store:
             raise ConfigError(f"--out {out}: cannot write in it; choose another folder")
         self.lock.acquire()
         try:
-            return self._open(resume)
+            return self._open(resume, grows)
         except BaseException:
             self.lock.release()
             raise
 
-    def _open(self, resume: bool) -> dict[int, dict[str, Any]]:
+    def _open(self, resume: bool, grows: bool = False) -> dict[int, dict[str, Any]]:
         study, out = self.study, self.out
         has_json, has_csv = self.json.exists(), self.csv.exists()
         if not resume and (has_json or has_csv):
@@ -106,6 +117,9 @@ class Store:
                                   "anew from this study")
                 write_json = True
             else:
+                if grows and saved.trials[:len(study.trials)] == study.trials and \
+                        Study(study.base, saved.trials, study.mode, study.meta).same(saved):
+                    study.trials[:] = saved.trials     # carry on where it stopped
                 if not saved.same(study):
                     raise ConfigError(f"{out} holds a different study; resume with the same "
                                       f"arguments (or --resume --out {out} alone), or use a "
@@ -124,10 +138,34 @@ class Store:
                 self.notes.append(note)
         # Only the good rows, in order, before appending (drops a torn line, duplicates).
         write_atomic(self.csv, self._table([done[i] for i in sorted(done)]))
+        self.rows = done
         return done
 
     def _table(self, rows) -> str:
         return table_csv(rows, self.study.columns, self.study.trials, self.study.keys)
+
+    # -- a study that grows ------------------------------------------------------------
+    def extend(self, trials) -> list[int]:
+        """The indexes of ``trials`` in the study, appending those it does not hold yet
+        (study.json rewritten).  They must vary the keys the study varies."""
+        study = self.study
+        canon = {_canon(t): i for i, t in enumerate(study.trials)}
+        keys = set(study.keys)
+        out, new = [], []
+        for t in trials:
+            t = {k: normalize(k, v) for k, v in t.items()}
+            if not set(t) <= keys:
+                raise ConfigError(f"a trial varies {sorted(set(t) - keys)[0]}, which this "
+                                  f"study does not ({', '.join(study.keys)})")
+            c = _canon(t)
+            if c not in canon:
+                canon[c] = len(study.trials) + len(new)
+                new.append(t)
+            out.append(canon[c])
+        if new:
+            study.trials.extend(new)
+            write_atomic(self.json, json.dumps(study.to_json(), indent=1) + "\n")
+        return out
 
     # -- while trials run ---------------------------------------------------------------
     def append(self, row: Mapping[str, Any]) -> None:

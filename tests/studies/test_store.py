@@ -208,3 +208,46 @@ def test_a_finished_row_is_on_disk_before_the_next_trial(tmp_path, monkeypatch):
     assert trials == [0, 1, 2, 3]           # trial k starts after k rows were made durable
     assert "s" in synced                    # the folder, after the renames
     assert any(n.startswith(".results.csv.") for n in synced)   # a temp file before its rename
+
+
+# ---------------------------------------------------------------------------------------------
+# A study that grows (an optimiser's generations): nothing on disk is computed again
+
+
+def test_a_growing_study_resumes_without_computing_anything_again(tmp_path, monkeypatch):
+    import rammer_mj
+    import rammer_mj.simulation as simulation
+    from rammer_mj.studies import Pool, Store, Study
+    from rammer_mj.studies.runner import run_trials
+
+    real, calls = simulation.run_trial, []
+
+    def counting(cfg, *a, **kw):
+        calls.append(cfg["mechanics.elevation_deg"])
+        return real(cfg, *a, **kw)
+
+    monkeypatch.setattr(simulation, "run_trial", counting)
+    base = rammer_mj.load_config(overrides={"solver.duration": 0.05})
+    gen1 = [{"mechanics.elevation_deg": j} for j in (0.0, 10.0)]
+    gen2 = [{"mechanics.elevation_deg": j} for j in (10.0, 20.0, 30.0)]
+    out = tmp_path / "opt"
+    store = Store(out, Study(base, list(gen1), "list"))
+    store.open(resume=False)
+    try:
+        with Pool(workers=1) as pool:
+            first = run_trials(store, gen1, pool) + run_trials(store, gen2, pool)
+    finally:
+        store.close()
+    assert calls == [0.0, 10.0, 20.0, 30.0]                 # 10° once, though asked twice
+    assert [r["mechanics.elevation_deg"] for r in first] == [0.0, 10.0, 10.0, 20.0, 30.0]
+    # a new run of the same optimiser, as after an interrupt: the folder answers everything
+    calls.clear()
+    again = Store(out, Study(base, list(gen1), "list"))
+    again.open(resume=True, grows=True)
+    try:
+        with Pool(workers=1) as pool:
+            second = run_trials(again, gen1, pool) + run_trials(again, gen2, pool)
+    finally:
+        again.close()
+    assert calls == [] and second == first
+    assert [r["index"] for r in read_rows(out / "results.csv")] == [0, 1, 2, 3]
