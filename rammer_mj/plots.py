@@ -9,8 +9,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from .results import TrialResult  # noqa: E402
-from .table1 import TABLE1_SEPARATE_PROJECTILE  # noqa: E402
+from .results import TABLE1_SEPARATE_PROJECTILE, TrialResult  # noqa: E402
 
 __all__ = ["plot_ram"]  # plot_compare: rammer_mj.studies.plot_compare (still importable here)
 
