@@ -95,6 +95,11 @@ def cmd_sweep(args) -> int:
     study = _study(args, out)
     workers = args.workers or default_workers()
     quiet = args.quiet
+    n = len(study.trials)
+    if study.meta.get("sampling") == "sobol" and n & (n - 1) and not quiet:
+        p2 = 1 << (n.bit_length() - 1)
+        print(f"rammer-mj sweep: note: Sobol points are balanced for a power of two samples; "
+              f"{n} is not one (use {p2} or {2 * p2})", file=sys.stderr)
 
     client = cluster = None
     old_term = signal.signal(signal.SIGTERM, _on_sigterm)
