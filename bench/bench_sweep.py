@@ -74,9 +74,8 @@ def _loop_part(base: dict, part: list[dict]) -> int:
     return len(part)
 
 
-def speed(n: int, repeat: int, step) -> dict[str, float]:
-    """Best-of-``repeat`` wall times of each way of running the sweep at ``step``."""
-    global _busy
+def _cases(n: int, step):
+    """The ways of running the sweep at ``step``, and what the direct measures need."""
     cfg = rammer_mj.load_config(overrides={"solver.timestep": step, "control.mode": "ram"})
     g = {"mechanics.elevation_deg": [round(70.0 * i / (n - 1), 6) for i in range(n)]}
     trials = grid(g)
@@ -99,42 +98,50 @@ def speed(n: int, repeat: int, step) -> dict[str, float]:
         with ProcessPoolExecutor(2) as ex:
             list(ex.map(_loop_part, [base] * 2, [trials[0::2], trials[1::2]]))
 
-    loop()
-    run_sweep(workers=1)  # warm the caches (model XML, pyarrow import)
     cases = {"loop": loop, "s1": lambda: run_sweep(workers=1),
              "p2": lambda: run_sweep(workers=2)}
     if step != "auto":
         cases.update({"p1": pool1, "b2": bare2})
-    best = dict.fromkeys(cases, float("inf"))
-    for _ in range(repeat):   # interleaved: a burst of outside load hits every case alike
-        for name, fn in cases.items():
-            t0 = time.perf_counter()
-            fn()
-            best[name] = min(best[name], time.perf_counter() - t0)
+    return cfg, run_sweep, cases
 
-    # Direct measures: time inside run_trial against the sweep's wall time.
-    _busy = multiprocessing.Value("d", 0.0)
-    simulation.run_trial = _timed_run_trial
-    machinery = []
+
+def speed(n: int, repeat: int) -> tuple[dict[str, float], dict[str, float]]:
+    """Best-of-``repeat`` wall times at 1e-4 s and at "auto", interleaved round by round
+    (a burst of outside load hits both steps and every case alike)."""
+    global _busy
+    setups = {step: _cases(n, step) for step in (1e-4, "auto")}
+    best = {step: dict.fromkeys(cases, float("inf")) for step, (_, _, cases) in setups.items()}
+    for _, run_sweep, cases in setups.values():
+        cases["loop"]()
+        run_sweep(workers=1)  # warm the caches (model XML, pyarrow import)
+    machinery = {step: [] for step in setups}
+    busy2 = {step: [] for step in setups}
     for _ in range(repeat):
-        _busy.value = 0.0
-        t0 = time.perf_counter()
-        run_sweep(workers=1)
-        wall = time.perf_counter() - t0
-        machinery.append((wall - _busy.value, _busy.value))
-    simulation.run_trial = _run_trial
-    busy2 = []
-    for _ in range(repeat):
-        shared = multiprocessing.Value("d", 0.0)
-        with ProcessPoolExecutor(2, initializer=_init_timed, initargs=(shared,)) as ex:
+        for step, (_, _, cases) in setups.items():
+            for name, fn in cases.items():
+                t0 = time.perf_counter()
+                fn()
+                best[step][name] = min(best[step][name], time.perf_counter() - t0)
+        # Direct measures: time inside run_trial against the sweep's wall time.
+        for step, (_, run_sweep, _) in setups.items():
+            _busy = multiprocessing.Value("d", 0.0)
+            simulation.run_trial = _timed_run_trial
             t0 = time.perf_counter()
-            run_sweep(executor=ex)
+            run_sweep(workers=1)
             wall = time.perf_counter() - t0
-        busy2.append(shared.value / (2 * wall))
-    best["machinery"], best["inside"] = min(machinery)
-    best["busy2"] = max(busy2)
-    best["dt"] = rammer_mj.resolve_timestep(cfg)["solver.timestep"]
-    return best
+            simulation.run_trial = _run_trial
+            machinery[step].append((wall - _busy.value, _busy.value))
+            shared = multiprocessing.Value("d", 0.0)
+            with ProcessPoolExecutor(2, initializer=_init_timed, initargs=(shared,)) as ex:
+                t0 = time.perf_counter()
+                run_sweep(executor=ex)
+                wall = time.perf_counter() - t0
+            busy2[step].append(shared.value / (2 * wall))
+    for step, (cfg, _, _) in setups.items():
+        best[step]["machinery"], best[step]["inside"] = min(machinery[step])
+        best[step]["busy2"] = max(busy2[step])
+        best[step]["dt"] = rammer_mj.resolve_timestep(cfg)["solver.timestep"]
+    return best[1e-4], best["auto"]
 
 
 def accuracy() -> None:
@@ -177,7 +184,7 @@ def main(argv=None) -> int:
         return 0
     n = args.trials
     load0 = "/".join(f"{x:.2f}" for x in os.getloadavg())
-    fine, auto = speed(n, args.repeat, 1e-4), speed(n, args.repeat, "auto")
+    fine, auto = speed(n, args.repeat)
     load = "/".join(f"{x:.2f}" for x in os.getloadavg())
     print(f"{n}-trial elevation sweep (linear motor, 0–70°, full rams); best of {args.repeat} "
           f"rounds; {os.cpu_count()} CPUs; load average {load0} before, {load} after")
