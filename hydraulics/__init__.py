@@ -7,7 +7,12 @@ Each physical part is a small piece that can be used and tested alone:
 - :mod:`hydraulics.chamber`: a compressible oil volume with the vapour-pressure floor
   (eqs. 10, 11, 25, 26);
 - :mod:`hydraulics.circuit`: the linear regenerative circuit (§3a) and the rotary
-  motor with its distributor (§3b), which the simulation steps once per time step.
+  motor with its distributor (§3b), which the simulation steps once per time step;
+- :mod:`hydraulics.valve`: the distributor's five paths as conductances ramping in
+  time, and :mod:`hydraulics.reversal`: its positions and moves for the reversal and
+  the return stroke (§7c: switching, the linear retract circuit, the rotary port
+  swap, closed-centre neutral);
+- :mod:`hydraulics.ported`: the stepper for any distributor position.
 
 SI units throughout; gauge pressures (tank = 0 Pa).  Nothing here knows MuJoCo.
 """
@@ -17,8 +22,12 @@ from .circuit import Circuit, LinearCircuit, RotaryCircuit
 from .distributor import Distributor
 from .orifice import Orifice, orifice_flow
 from .source import PulsatingSource
+from .valve import CLOSED, PATHS, ValveRamp
 
 __all__ = [
+    "CLOSED",
+    "PATHS",
+    "ValveRamp",
     "Chamber",
     "Circuit",
     "Distributor",

@@ -12,10 +12,13 @@ from __future__ import annotations
 
 import math
 
+from . import reversal
 from .chamber import Chamber
 from .distributor import Distributor
 from .orifice import Orifice
+from .ported import ported_stepper
 from .source import PulsatingSource
+from .valve import ValveRamp
 
 __all__ = ["Circuit", "LinearCircuit", "RotaryCircuit"]
 
@@ -32,7 +35,13 @@ class Circuit:
     current), or the fast closure ``advance`` with a :meth:`sync` at the end,
     which the simulation uses once per MuJoCo step.  State: ``p1``, ``p2`` at
     the end of the last step; the flows ``q_supply``, ``qa``, ``qb`` at its
-    start; ``cavitation``: a pressure has been held at the vapour floor.
+    start; ``cavitation``: a pressure has been held at the vapour floor;
+    ``oil``: the volume drawn from the source so far, ∫ q_supply dt [m³].
+
+    The distributor starts in "extend" (each circuit's own fused stepper);
+    :meth:`set_valve` moves it (MODEL.md §7c: switching, retract, neutral) and
+    swaps in the ported stepper of :mod:`hydraulics.ported`, which carries the
+    pressures on.  Fetch ``advance`` again after it.
     """
 
     chamber1: Chamber
@@ -40,6 +49,8 @@ class Circuit:
     source: PulsatingSource
     D1: float
     D2: float
+    p_cr: float
+    tank_pressure: float
 
     def __init__(self) -> None:
         self.rates = self._fused_rates()
@@ -53,7 +64,32 @@ class Circuit:
         self.qa = 0.0
         self.qb = 0.0
         self.cavitation = False
+        self.oil = 0.0
+        self.valve: ValveRamp | None = None
         self.advance, self.sync = self._stepper()
+
+    def extend_conductances(self, t: float) -> tuple[float, ...]:  # pragma: no cover
+        """The five path conductances of the extend position at time t (valve.PATHS order)."""
+        raise NotImplementedError
+
+    def retract_conductances(self) -> tuple[float, ...]:  # pragma: no cover
+        """The five path conductances of the retract position (MODEL.md §7c)."""
+        raise NotImplementedError
+
+    def conductances(self, t: float) -> tuple[float, ...]:
+        """Where the distributor is at time t: extend, or the ramp last set."""
+        return self.extend_conductances(t) if self.valve is None else self.valve.conductances(t)
+
+    def set_valve(self, ramp: ValveRamp) -> None:
+        """Move the distributor along ``ramp`` from now on (the pressures carry on)."""
+        self.sync()
+        self.valve = ramp
+        self.advance, self.sync = ported_stepper(self, ramp)
+
+    def reverse(self, t: float, switch_time: float) -> None:
+        """§7c: start the switch extend → retract at ``t``."""
+        self.set_valve(reversal.switching(self.conductances(t), self.retract_conductances(),
+                                          t, switch_time))
 
     def _fused_rates(self):  # pragma: no cover - abstract
         """Return ``rates(t, pos, vel, p1, p2) -> (dp1, dp2, q_supply, qa, qb)``."""
@@ -81,11 +117,11 @@ class Circuit:
         rates = self.rates
         pv1, pv2 = self.chamber1.p_vap, self.chamber2.p_vap
         D1, D2 = self.D1, self.D2
-        p1, p2, cav = self.p1, self.p2, self.cavitation
+        p1, p2, cav, oil = self.p1, self.p2, self.cavitation, self.oil
         qs = qa = qb = 0.0
 
         def advance(t, dt, pos, vel, acc):
-            nonlocal p1, p2, cav, qs, qa, qb
+            nonlocal p1, p2, cav, qs, qa, qb, oil
             h = 0.5 * dt
             pos_h = pos + vel * h + 0.5 * acc * h * h
             vel_h = vel + acc * h
@@ -96,26 +132,27 @@ class Circuit:
                 p1b = pv1
             if p2b < pv2:
                 p2b = pv2
-            a2, b2, _, _, _ = rates(th, pos_h, vel_h, p1b, p2b)
+            a2, b2, s2, _, _ = rates(th, pos_h, vel_h, p1b, p2b)
             p1c, p2c = p1 + h * a2, p2 + h * b2
             if p1c < pv1:
                 p1c = pv1
             if p2c < pv2:
                 p2c = pv2
-            a3, b3, _, _, _ = rates(th, pos_h, vel_h, p1c, p2c)
+            a3, b3, s3, _, _ = rates(th, pos_h, vel_h, p1c, p2c)
             p1d, p2d = p1 + dt * a3, p2 + dt * b3
             if p1d < pv1:
                 p1d = pv1
             if p2d < pv2:
                 p2d = pv2
-            a4, b4, _, _, _ = rates(t + dt, pos + vel * dt + 0.5 * acc * dt * dt,
-                                    vel + acc * dt, p1d, p2d)
+            a4, b4, s4, _, _ = rates(t + dt, pos + vel * dt + 0.5 * acc * dt * dt,
+                                     vel + acc * dt, p1d, p2d)
             n1 = p1 + dt * (a1 + 2.0 * (a2 + a3) + a4) / 6.0
             n2 = p2 + dt * (b1 + 2.0 * (b2 + b3) + b4) / 6.0
             if n1 <= pv1:
                 n1, cav = pv1, True
             if n2 <= pv2:
                 n2, cav = pv2, True
+            oil += dt * (qs + 2.0 * (s2 + s3) + s4) / 6.0
             force = (D1 * (p1 + 2.0 * (p1b + p1c) + n1) - D2 * (p2 + 2.0 * (p2b + p2c) + n2)) / 6.0
             start1, start2 = p1, p2
             p1, p2 = n1, n2
@@ -124,6 +161,7 @@ class Circuit:
         def sync():
             self.p1, self.p2, self.cavitation = p1, p2, cav
             self.q_supply, self.qa, self.qb = qs, qa, qb
+            self.oil = oil
 
         return advance, sync
 
@@ -147,6 +185,8 @@ class LinearCircuit(Circuit):
         self.D1, self.D2 = self.S1, self.S2    # F_RAM = p1 S1 − p2 S2 (eq. 9)
         self.stroke = stroke
         self.source = source
+        self.p_cr = p_cr
+        self.tank_pressure = 0.0               # §7c: the cap side drains to the tank, p_T = 0
         self.orifice1 = Orifice(R1, p_cr)
         self.orifice2 = Orifice(R2, p_cr)
         # eq. 10: C1 = C01 + b_L S1 x;  eq. 11: C2 = C02 + b_L S2 (h − x)
@@ -172,11 +212,11 @@ class LinearCircuit(Circuit):
         C01, bl1, C02, bl2, hs = c1.C0, c1.bLS, c2.C0, c2.bLS, c2.l0
         Z1, Z2, pv1, pv2 = c1.Z, c2.Z, c1.p_vap, c2.p_vap
         sqrt, sin = math.sqrt, math.sin
-        p1, p2, cav = self.p1, self.p2, self.cavitation
+        p1, p2, cav, oil = self.p1, self.p2, self.cavitation, self.oil
         qs = qa = qb = 0.0
 
         def advance(t, dt, x, v, acc):
-            nonlocal p1, p2, cav, qs, qa, qb
+            nonlocal p1, p2, cav, qs, qa, qb, oil
             h = 0.5 * dt
             xh, vh = x + v * h + 0.5 * acc * h * h, v + acc * h
             x1, v1 = x + v * dt + 0.5 * acc * dt * dt, v + acc * dt
@@ -208,10 +248,10 @@ class LinearCircuit(Circuit):
                 p2b = pv2
             # stage 2 at t + h
             d = g_h - p1b
-            q_g = k1 * d / sqrt(sqrt(d * d + pcr2))
+            q_gb = k1 * d / sqrt(sqrt(d * d + pcr2))
             d = p2b - p1b
             q_2 = k2 * d / sqrt(sqrt(d * d + pcr2))
-            a2 = (q_g + q_2 - S1 * vh - Z1 * p1b) / C1h
+            a2 = (q_gb + q_2 - S1 * vh - Z1 * p1b) / C1h
             b2 = (S2 * vh - q_2 - Z2 * p2b) / C2h
             if p1b <= pv1 and a2 < 0.0:
                 a2 = 0.0
@@ -224,10 +264,10 @@ class LinearCircuit(Circuit):
                 p2c = pv2
             # stage 3 at t + h
             d = g_h - p1c
-            q_g = k1 * d / sqrt(sqrt(d * d + pcr2))
+            q_gc = k1 * d / sqrt(sqrt(d * d + pcr2))
             d = p2c - p1c
             q_2 = k2 * d / sqrt(sqrt(d * d + pcr2))
-            a3 = (q_g + q_2 - S1 * vh - Z1 * p1c) / C1h
+            a3 = (q_gc + q_2 - S1 * vh - Z1 * p1c) / C1h
             b3 = (S2 * vh - q_2 - Z2 * p2c) / C2h
             if p1c <= pv1 and a3 < 0.0:
                 a3 = 0.0
@@ -259,6 +299,7 @@ class LinearCircuit(Circuit):
                 n1, cav = pv1, True
             if n2 <= pv2:
                 n2, cav = pv2, True
+            oil += dt * (qs + 2.0 * (q_gb + q_gc) + q_g) / 6.0   # ∫ Q_G dt, RK4 weights
             force = (S1 * (p1 + 2.0 * (p1b + p1c) + n1) - S2 * (p2 + 2.0 * (p2b + p2c) + n2)) / 6.0
             start1, start2 = p1, p2
             p1, p2 = n1, n2
@@ -267,8 +308,15 @@ class LinearCircuit(Circuit):
         def sync():
             self.p1, self.p2, self.cavitation = p1, p2, cav
             self.q_supply, self.qa, self.qb = qs, qa, qb
+            self.oil = oil
 
         return advance, sync
+
+    def extend_conductances(self, t: float) -> tuple[float, ...]:
+        return reversal.linear_extend(self.orifice1.R, self.orifice2.R)
+
+    def retract_conductances(self) -> tuple[float, ...]:
+        return reversal.linear_retract(self.orifice1.R, self.orifice2.R)
 
     @classmethod
     def from_config(cls, cfg) -> LinearCircuit:
@@ -354,6 +402,16 @@ class RotaryCircuit(Circuit):
             p_cr=cfg["hydraulics.orifice_transition"], p_vap=cfg["hydraulics.vapour_pressure"],
             tank_pressure=cfg["rotary.tank_pressure"],
             Z1=cfg["hydraulics.loss_Z1"], Z2=cfg["hydraulics.loss_Z2"])
+
+    def extend_conductances(self, t: float) -> tuple[float, ...]:
+        return reversal.rotary_extend(*self.distributor.conductances(t))
+
+    def retract_conductances(self) -> tuple[float, ...]:
+        return reversal.rotary_retract(self.distributor.R1_open, self.distributor.R2_open)
+
+    def neutral(self, t: float, closing_time: float) -> None:
+        """§7c: closed centre from ``t`` on, every path closing over ``closing_time``."""
+        self.set_valve(reversal.neutral(self.conductances(t), t, closing_time))
 
     def _fused_rates(self):
         """The pressure equations as one closure (see LinearCircuit._fused_rates)."""

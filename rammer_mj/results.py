@@ -19,7 +19,8 @@ from typing import Any
 import numpy as np
 
 from .config import Config, ConfigError
-from .table1 import TABLE1_SEPARATE_PROJECTILE, verdict
+from .outcome import duration_warning, outcome_keys, peak_warning
+from .table1 import TABLE1_SEPARATE_PROJECTILE, band, verdict
 
 __all__ = [
     "COLUMNS",
@@ -43,8 +44,13 @@ COLUMNS = (
     "p2",          # Pa
     "force_ram",   # N, F_RAM (eq. 9) or M_T / i for the rotary motor
     "force_link",  # N, linkage force (pushes only)
-    "q_supply",    # m³/s, Q_G (linear) or Q_1 (rotary)
+    "q_supply",    # m³/s, the flow out of the source (§3a Q_G, §3b Q_1, §7c Q_2in, ...)
+    "force_band",  # N, band force in the cone, positive toward the breech (§7a; 0 in a ram)
+    "distributor",  # extend / switching / retract / neutral (§7c; a string column)
 )
+# What a ram-only engine leaves out: no band, the distributor never leaves "extend".
+_RAM_DEFAULTS = {"force_band": lambda n: np.zeros(n),
+                 "distributor": lambda n: np.full(n, "extend", dtype="<U9")}
 
 
 # "Steady" = the last 70 % of the ram (issue 2).
@@ -153,16 +159,23 @@ def write_files(out: str | Path, files: dict[str, str | bytes]) -> Path:
 
 
 def timeseries_csv(series: dict[str, np.ndarray], every: int = 1) -> str:
-    """CSV text of the series, every ``every``-th row and always the last one."""
+    """CSV text of the series, every ``every``-th row and always the last one.
+
+    Numbers as ``%.9g``; a string column (``distributor``) as its words.
+    """
     names = list(series)
     n = len(series["t"])
     rows = np.arange(0, n, every)
     if n and rows[-1] != n - 1:
         rows = np.append(rows, n - 1)
-    data = np.column_stack([np.asarray(series[name], dtype=float)[rows] for name in names])
+    cols = []
+    for name in names:
+        col = np.asarray(series[name])[rows]
+        cols.append(col.tolist() if col.dtype.kind in "USO" else
+                    [f"{v:.9g}" for v in col.astype(float)])
     header = ",".join(names)
     lines = [header]
-    lines.extend(",".join(f"{v:.9g}" for v in row) for row in data)
+    lines.extend(",".join(row) for row in zip(*cols, strict=True))
     return "\n".join(lines) + "\n"
 
 
@@ -237,13 +250,24 @@ def make_result(config: Config, engine: str, series: dict[str, np.ndarray], *,
                 v_rammer_end: float | None, t_engage: float | None, reason: str,
                 cavitation: bool, t_end: float, extra: dict[str, Any] | None = None,
                 warnings: tuple[str, ...] | list[str] = (),
+                x_rammer_end: float | None = None, oil: float | None = None,
+                cycle: dict[str, Any] | None = None,
                 ) -> TrialResult:
     """Assemble the summary from an engine's series and events.
 
     ``t_ram`` and the end velocities come from the engine (each locates the
     end position its own way); the peak and steady figures are computed here
     from the series, over ``[0, t_ram]`` (or the whole run if not rammed).
+
+    The cycle's keys (MODEL.md §7d, CYCLE.md) come from :func:`rammer_mj.outcome.outcome_keys`:
+    ``x_rammer_end`` is the rammer's position at t_ram (else interpolated from the
+    series), ``oil`` the engine's ∫ q_supply dt (else the series' trapezoid),
+    ``cycle`` the cycle's events (None: the trial ran as a ram, no band, no reversal).
     """
+    if cycle is None:
+        for name, make in _RAM_DEFAULTS.items():
+            if name not in series:
+                series[name] = make(len(series["t"]))
     for name in COLUMNS:
         if name not in series:
             raise KeyError(f"engine {engine} did not produce column {name}")
@@ -260,7 +284,10 @@ def make_result(config: Config, engine: str, series: dict[str, np.ndarray], *,
     def mean(col: str) -> float:
         return float(np.mean(series[col][steady]))
 
-    warnings = [*warnings, *_plausibility(config, series, window)]
+    v_shell_max = peak("v_shell")
+    warnings = [*warnings, *_plausibility(config, series, window),
+                *peak_warning(config, v_shell_max, v_shell_end, rammed),
+                *duration_warning(config, series, rammed=rammed, cycle=cycle, reason=reason)]
     summary: dict[str, Any] = {
         "engine": engine,
         "motor": config["motor"],
@@ -276,11 +303,15 @@ def make_result(config: Config, engine: str, series: dict[str, np.ndarray], *,
         "p1_mean_steady": mean("p1"),
         "p2_mean_steady": mean("p2"),
         "q_supply_mean": mean("q_supply"),
-        "v_shell_max": peak("v_shell"),
+        "v_shell_max": v_shell_max,
         "cavitation": bool(cavitation),
         "t_end": float(t_end),
         "steps": int(len(t)),
         "warnings": list(warnings),
-        "config": config.to_dict(),
     }
+    summary.update(outcome_keys(config, series, rammed=rammed, t_ram=summary["t_ram"],
+                                x_rammer_end=x_rammer_end, oil=oil, cycle=cycle, reason=reason))
+    summary["suspect"] = bool(warnings)        # never shown as a clean pass
+    summary["table1_band"] = list(band(config["ammunition.kind"]).outer)
+    summary["config"] = config.to_dict()
     return TrialResult(config, engine, series, summary, extra or {})

@@ -4,15 +4,26 @@ Each step: read the drive's position and velocity from MuJoCo, let the circuit
 advance its pressures over the step (RK4 on the predicted path, see
 :mod:`hydraulics.circuit`), apply its mean drive force (torque) as the
 actuator's control, switch the linkage damper on while the linkage pushes,
-and take one ``mj_step``.  Events end the trial (MODEL.md §1):
+and take one ``mj_step``.
+
+``control.mode = "ram"`` (the paper's scope, MODEL.md §1) ends the trial at an event:
 
 - ``end position reached``: x_s = L_ram (the ram's result, ``t_ram`` by cubic
   Hermite interpolation inside the step);
 - ``fell back``: the shell, having left the retainer (by FALL_ARM = 50 µm),
   comes back onto it;
 - ``stroke stop``: the rammer is on its front stop and the shell stops short;
-- ``stalled``: rammer and shell both at rest for 50 ms;
+- ``stalled``: neither body has moved forward by STALL_PROGRESS for STALL_WINDOW;
 - ``duration exceeded``: ``solver.duration`` reached.
+
+``control.mode = "cycle"`` (MODEL.md §7, the contract in CYCLE.md) records the
+end position's crossing the same way and goes on: the driving band acts in the
+forcing cone (:mod:`rammer_mj.seating`), the control (:class:`_Control`) reverses
+the distributor, which the circuit ramps through switching to retract (and, rotary,
+neutral near home: :mod:`hydraulics.reversal`), and the trial ends ``cycle
+complete`` when the rammer is home and both bodies rest, ``stalled`` (only before
+the switch is armed) or ``duration exceeded``.  Up to the end position a cycle
+does exactly the arithmetic of a ram, so its series there are the ram's, bit for bit.
 """
 
 from __future__ import annotations
@@ -26,16 +37,22 @@ import numpy as np
 from hydraulics import LinearCircuit, RotaryCircuit
 
 from .config import Config, load_config
-from .model import Handles, build_model
+from .model import GRAVITY, Handles, build_model
 from .results import TrialResult, make_result
+from .seating import band_force, step_set
 from .stability import check_timestep
 
-__all__ = ["run_trial", "Simulation", "REASONS"]
+__all__ = ["run_trial", "Simulation", "REASONS", "CYCLE_REASONS"]
 
 REASONS = ("end position reached", "fell back", "stroke stop", "stalled", "duration exceeded")
+CYCLE_REASONS = ("cycle complete", "stalled", "duration exceeded")
 
-_REST_SPEED = 1e-4       # m/s: below this both bodies count as at rest
-_REST_TIME = 0.05        # s: how long at rest before "stalled"
+_REST_SPEED = 1e-4       # m/s: the shell at rest on a rammer at its front stop ("stroke stop")
+STALL_PROGRESS = 1e-3    # m: forward progress of either body that restarts the stall window
+STALL_WINDOW = 0.5       # s: no such progress for this long: "stalled"
+REST_SPEED_CYCLE = 1e-3  # m/s: both bodies at rest for the cycle's end ...
+REST_TIME_CYCLE = 0.1    # s: ... for this long
+HOME_LINEAR = 1e-3       # m: the linear rammer is on its back stop
 _CHECK_EVERY = 10        # steps between the slower event checks
 _CHUNK = 2000            # steps between progress reports
 FALL_ARM = 5e-5          # m: the shell has left the retainer (both engines use it)
@@ -77,6 +94,9 @@ class Simulation:
         self.handles = Handles(self.model)
         self.rotary = cfg["motor"] == "rotary"
         self.circuit = (RotaryCircuit if self.rotary else LinearCircuit).from_config(cfg)
+        # the tray's Coulomb limit f m_s g cos j as compiled (the band adds to it, §7a)
+        self.f_tray = float(self.model.dof_frictionloss[self.handles.shell_dof])
+        self.m_s = cfg["ammunition.projectile_mass"]
 
     def run(self, progress: Callable[[float, float], None] | None = None) -> TrialResult:
         cfg, m, d, hd, circuit = self.config, self.model, self.data, self.handles, self.circuit
@@ -89,19 +109,25 @@ class Simulation:
         k_link = cfg["mechanics.linkage_stiffness"]
         i_r = cfg["rotary.pinion_radius"] if self.rotary else 1.0
         offload = self.offload
+        cycle = cfg["control.mode"] == "cycle" and not offload
+        rotary = self.rotary
 
         link = hd.linkage
         m.tendon_stiffness[link] = 0.0 if offload else k_link
         m.tendon_damping[link] = 0.0
         mujoco.mj_resetData(m, d)
+        iv_s = hd.shell_dof
+        frictionloss, qfrc_applied = m.dof_frictionloss, d.qfrc_applied
+        f_tray = self.f_tray
+        frictionloss[iv_s] = f_tray
         mujoco.mj_forward(m, d)
         circuit.reset()
         qpos, qvel, ctrl = d.qpos, d.qvel, d.ctrl
         tendon_damping, tendon_stiffness = m.tendon_damping, m.tendon_stiffness
         ir, is_ = hd.rammer_qpos, hd.shell_qpos
-        iv_r, iv_s = hd.rammer_dof, hd.shell_dof
-        idrive_q = hd.rotor_qpos if self.rotary else ir
-        idrive_v = hd.rotor_dof if self.rotary else iv_r
+        iv_r = hd.rammer_dof
+        idrive_q = hd.rotor_qpos if rotary else ir
+        idrive_v = hd.rotor_dof if rotary else iv_r
         advance = circuit.advance
         mj_step = mujoco.mj_step
         switch_link = c_link > 0.0 and not offload
@@ -121,21 +147,68 @@ class Simulation:
         # when it is back within 10 µm (the soft retainer sinks in by microns)
         arm_line, fall_line = FALL_ARM, -math.inf
         front_stop = False
-        rest_since = None
+        # "stalled" (CYCLE.md): no forward progress of STALL_PROGRESS for STALL_WINDOW
+        mark_r = mark_s = STALL_PROGRESS
+        stall_steps = int(round(STALL_WINDOW / dt))
+        n_stall = stall_steps
         n = 0
         q = qpos.tolist()
         v = qvel.tolist()
         next_report = _CHUNK
         ended = False
+        end_state = None   # (x_r, v_r, v_s, tau, n) at the end position's crossing
+
+        # the cycle (MODEL.md §7): control, distributor, band
+        ctl = _Control(cfg, dt) if cycle else None
+        pending = None       # a distributor move decided at one step, made at the next
+        armed = False
+        reversed_ = False
+        in_cone = False
+        s_p = 0.0
+        sp_applied = -1.0
+        cone: list[tuple[int, float]] = []     # (step, s_p used) while the band acts
+        k_e, eta = cfg["seating.engraving_stiffness"], cfg["seating.retention_ratio"]
+        t_left_cone = None
+        home_linear = HOME_LINEAR
+        x_home = cfg["control.home_position"]
+        t_closed = math.inf   # rotary: neutral's closing ramp finished
+        n_rest = None
+        rest_steps = int(round(REST_TIME_CYCLE / dt))
+        cycle_time = None
+
         while n < n_max and not ended:
             t = n * dt
             add_q(q)
             add_v(v)
+            if pending is not None:
+                if pending == "neutral":
+                    circuit.neutral(t, cfg["rotary.opening_time"])
+                    ctl.t_neutral = t
+                    t_closed = t + cfg["rotary.opening_time"]
+                else:
+                    circuit.reverse(t, cfg["control.switch_time"])
+                    ctl.t_reverse, ctl.cause, reversed_ = t, pending, True
+                advance = circuit.advance
+                pending = None
             vd = v[idrive_v]
             hyd = advance(t, dt, q[idrive_q], vd, (vd - drive_v_prev) / dt if n else 0.0)
             ctrl[0] = hyd[0]
             add_h(hyd)
             drive_v_prev = vd
+            if cycle:
+                if not reversed_:
+                    pending = ctl.decide(t, q[ir], hyd[1])
+                    armed = ctl.armed
+                elif rotary and ctl.t_neutral is None and q[ir] <= x_home:
+                    pending = "neutral"
+                if in_cone:
+                    # MODEL.md §7a: the band's set [−F_hold, k_e s_p] as bias + frictionloss
+                    sp, bias, fl = step_set(q[is_] - L, v[iv_s], dt, s_p, k_e, eta, f_tray)
+                    cone.append((n, sp))
+                    if sp != sp_applied:
+                        qfrc_applied[iv_s] = bias
+                        frictionloss[iv_s] = fl
+                        sp_applied = sp
             if switch_link:
                 # F_link = max(0, k c + c_RAM ċ) for c > 0 (MODEL.md §2): the tendon's
                 # damping would act in the dead band too, and the spring must let go
@@ -158,8 +231,42 @@ class Simulation:
             v = qvel.tolist()
             if t_engage is None and q[ir] - q[is_] > dx and not offload:
                 t_engage = _engage_time(q_prev, v_prev, q, v, ir, is_, iv_r, iv_s, dx, t, dt)
-            xs = q[is_]
-            if xs >= L and not offload:
+            xs, xr = q[is_], q[ir]
+            # the stalled rule (CYCLE.md): in ram mode always, in a cycle until armed
+            if xr > mark_r or xs > mark_s:
+                if xr > mark_r:
+                    mark_r = xr + STALL_PROGRESS
+                if xs > mark_s:
+                    mark_s = xs + STALL_PROGRESS
+                n_stall = n + stall_steps
+            elif n >= n_stall and not armed and not offload:
+                reason, ended = "stalled", True
+            if cycle:
+                if xs >= L and not rammed:
+                    rammed = True
+                    end_state = _crossing(q_prev, v_prev, q, v, ir, is_, iv_r, iv_s, dt, L, n)
+                if xs > L:
+                    if not in_cone:
+                        in_cone = True
+                    if xs - L > s_p:
+                        s_p = xs - L
+                elif in_cone:
+                    in_cone = False
+                    t_left_cone = t + dt * (q_prev[is_] - L) / (q_prev[is_] - xs)
+                    qfrc_applied[iv_s] = 0.0
+                    frictionloss[iv_s] = f_tray
+                    sp_applied = -1.0
+                if reversed_:
+                    # "cycle complete": home, and both bodies at rest for REST_TIME_CYCLE
+                    home = (n * dt >= t_closed and xr <= x_home) if rotary else xr <= home_linear
+                    if home and abs(v[iv_r]) < REST_SPEED_CYCLE and abs(v[iv_s]) < REST_SPEED_CYCLE:
+                        if n_rest is None:
+                            n_rest = n
+                        elif n - n_rest >= rest_steps:
+                            reason, ended, cycle_time = "cycle complete", True, n_rest * dt
+                    else:
+                        n_rest = None
+            elif xs >= L and not offload:
                 rammed, reason, ended = True, "end position reached", True
             elif xs <= fall_line:
                 reason, ended = "fell back", True
@@ -169,38 +276,27 @@ class Simulation:
                 if progress is not None and n >= next_report:
                     progress(n * dt, t_max)
                     next_report += _CHUNK
-                vs, xr, vr = v[iv_s], q[ir], v[iv_r]
-                if xr >= h - 1e-4:
-                    front_stop = True
-                if front_stop and (vs < _REST_SPEED or offload):
-                    reason, ended = "stroke stop", True
-                elif abs(vs) < _REST_SPEED and abs(vr) < _REST_SPEED and n * dt > _REST_TIME:
-                    if rest_since is None:
-                        rest_since = n * dt
-                    elif n * dt - rest_since >= _REST_TIME and (
-                            t_engage is not None or n * dt > 0.5):
-                        reason, ended = "stalled", True
-                else:
-                    rest_since = None
+                if not cycle:
+                    if xr >= h - 1e-4:
+                        front_stop = True
+                    if front_stop and (v[iv_s] < _REST_SPEED or offload):
+                        reason, ended = "stroke stop", True
         circuit.sync()
+        frictionloss[iv_s] = f_tray
+        qfrc_applied[iv_s] = 0.0
         if progress is not None:
             progress(n * dt, t_max)
-        if reason == "duration exceeded" and t_engage is None and not offload:
-            reason = "stalled"  # the drive never took up the clearance
 
         t_end = n * dt
         qarr = np.asarray(rec_q)
         varr = np.asarray(rec_v)
-        t_ram = v_s_end = v_r_end = None
+        t_ram = v_s_end = v_r_end = x_r_end = None
         if rammed:
-            # The step that crossed L: locate the crossing inside it.
-            xs0, vs0 = rec_q[-1][is_], rec_v[-1][iv_s]
-            tau = _hermite_root(xs0, vs0, q[is_], v[iv_s], dt, L)
-            s = tau / dt
-            t_ram = (n - 1) * dt + tau
-            v_s_end = (1 - s) * vs0 + s * v[iv_s]
-            v_r_end = (1 - s) * rec_v[-1][iv_r] + s * v[iv_r]
-            t_end = t_ram
+            if end_state is None:   # ram mode: the last step crossed L
+                end_state = _crossing(rec_q[-1], rec_v[-1], q, v, ir, is_, iv_r, iv_s, dt, L, n)
+            x_r_end, v_r_end, v_s_end, t_ram = end_state
+            if not cycle:
+                t_end = t_ram
         hyd_arr = np.asarray(rec_h).reshape(-1, 4)
         p1, p2 = hyd_arr[:, 1], hyd_arr[:, 2]
         drive = circuit.drive(p1, p2) / i_r   # at the step starts, like the pressures
@@ -210,6 +306,12 @@ class Simulation:
         f_link = np.where(comp > 0, np.maximum(k_link * comp + c_link * (v_r - v_s), 0.0), 0.0)
         if offload:
             f_link[:] = 0.0
+        f_band = np.zeros(len(p1))
+        if cone:
+            steps, sp_step = (np.asarray(a) for a in zip(*cone, strict=True))
+            f_band[steps] = band_force(
+                v_s[steps], f_link[steps], sp_step, k_e=k_e, eta=eta, m_s=self.m_s,
+                g_sin=GRAVITY * math.sin(math.radians(cfg["mechanics.elevation_deg"])))
         series = {
             "t": np.arange(len(p1)) * dt,
             "x_rammer": x_r,
@@ -221,16 +323,107 @@ class Simulation:
             "force_ram": drive,
             "force_link": f_link,
             "q_supply": hyd_arr[:, 3],
+            "force_band": f_band,
         }
-        if self.rotary:
+        series["distributor"] = distributor_column(series["t"], ctl, cfg)
+        if rotary:
             series["phi"] = qarr[:, hd.rotor_qpos]
             series["omega"] = varr[:, hd.rotor_dof]
+        events = None
+        if cycle:
+            events = {"t_reverse": ctl.t_reverse, "reverse_cause": ctl.cause,
+                      "cycle_time": cycle_time, "t_left_cone": t_left_cone,
+                      "x_shell_final": q[is_], "t_arm": ctl.t_arm}
         return make_result(
             cfg, "mujoco", series, rammed=rammed, t_ram=t_ram, v_shell_end=v_s_end,
             v_rammer_end=v_r_end, t_engage=t_engage, reason=reason,
             cavitation=circuit.cavitation, t_end=t_end,
             extra={"qpos": qarr, "model": m, "f_max": self.limits.f_max},
-            warnings=self.limits.warnings)
+            warnings=self.limits.warnings, x_rammer_end=x_r_end, oil=circuit.oil,
+            cycle=events)
+
+
+class _Control:
+    """MODEL.md §7b, read at each step boundary: arming, the switches, the timeout.
+
+    :meth:`decide` sees the state at t_n (rammer position, inlet pressure p1)
+    and returns the cause of a reversal, which the trial makes at t_(n+1).
+    """
+
+    def __init__(self, cfg: Config, dt: float):
+        self.dt = dt
+        self.x_arm = cfg["control.arm_position"]
+        self.x_flick = cfg["control.reverse_position"]
+        self.p_rev = cfg["control.reverse_pressure"]
+        self.delay = cfg["control.reverse_delay"]
+        self.t_hold = cfg["control.hold_timeout"]
+        self.armed = False
+        self.t_arm: float | None = None
+        self.above_since: float | None = None
+        self.t_prev = 0.0
+        self.x_prev = 0.0
+        self.p_prev = 0.0
+        self.t_reverse: float | None = None
+        self.cause: str | None = None
+        self.t_neutral: float | None = None
+
+    def decide(self, t: float, x_r: float, p1: float) -> str | None:
+        cause = None
+        if not self.armed and x_r >= self.x_arm:
+            self.armed = True
+            # armed when x_r crossed x_arm (linear interpolation within the step)
+            dxr = x_r - self.x_prev
+            self.t_arm = t - (self.dt * (x_r - self.x_arm) / dxr if dxr > 0 else 0.0)
+        if self.armed:
+            t_next = t + self.dt   # a reversal decided now starts at the next boundary
+            if self.x_flick is not None:
+                if x_r >= self.x_flick:
+                    cause = "position switch"
+            elif p1 >= self.p_rev:
+                if self.above_since is None:
+                    # the delay runs from the crossing, or from arming if p1 was above then
+                    dp = p1 - self.p_prev
+                    crossed = t - (self.dt * (p1 - self.p_rev) / dp if dp > 0 else 0.0)
+                    self.above_since = max(crossed, self.t_arm)
+                if t_next - self.above_since >= self.delay - 1e-12:
+                    cause = "pressure switch"
+            else:
+                self.above_since = None
+            if cause is None and t_next >= self.t_arm + self.t_hold - 1e-12:
+                cause = "timeout"
+        self.t_prev, self.x_prev, self.p_prev = t, x_r, p1
+        return cause
+
+
+def distributor_column(t: np.ndarray, ctl: _Control | None, cfg: Config) -> np.ndarray:
+    """The distributor's position at each series time, in CYCLE.md's words."""
+    out = np.full(len(t), "extend", dtype="<U9")
+    if ctl is None or ctl.t_reverse is None:
+        return out
+    eps = 1e-9 * cfg["solver.timestep"]
+    out[t >= ctl.t_reverse - eps] = "switching"
+    out[t >= ctl.t_reverse + cfg["control.switch_time"] - eps] = "retract"
+    if ctl.t_neutral is not None:
+        out[t >= ctl.t_neutral - eps] = "neutral"
+    return out
+
+
+def _crossing(q0, v0, q1, v1, ir, is_, iv_r, iv_s, dt, L, n):
+    """(x_r, v_r, v_s, t) where the shell crossed L inside the step ending at step n."""
+    xs0, vs0 = q0[is_], v0[iv_s]
+    tau = _hermite_root(xs0, vs0, q1[is_], v1[iv_s], dt, L)
+    s = tau / dt
+    x_r = _hermite(q0[ir], v0[iv_r], q1[ir], v1[iv_r], dt, s)
+    return (x_r, (1 - s) * v0[iv_r] + s * v1[iv_r], (1 - s) * vs0 + s * v1[iv_s],
+            (n - 1) * dt + tau)
+
+
+def _hermite(x0, v0, x1, v1, dt, s):
+    h00 = 2 * s**3 - 3 * s**2 + 1
+    h10 = s**3 - 2 * s**2 + s
+    h01 = -2 * s**3 + 3 * s**2
+    h11 = s**3 - s**2
+    return h00 * x0 + h10 * dt * v0 + h01 * x1 + h11 * dt * v1
 
 
 def _engage_time(q0, v0, q1, v1, ir, is_, iv_r, iv_s, dx, t, dt):

@@ -1,11 +1,20 @@
-"""What the paper reports (MODEL.md §6), shown by the MuJoCo simulation."""
+"""What the paper reports (MODEL.md §6), shown by the MuJoCo simulation.
+
+The paper's scope is the ram up to the end position: these trials run with
+``control.mode = "ram"`` (the cycle beyond it is tests/test_cycle*.py).
+"""
 
 import math
 
 import numpy as np
 import pytest
 
-from rammer_mj import load_config, run_trial
+from rammer_mj import load_config as _load_config
+from rammer_mj import run_trial
+
+
+def load_config(overrides=None):
+    return _load_config(overrides={"control.mode": "ram", **(overrides or {})})
 
 
 @pytest.fixture(scope="module")
