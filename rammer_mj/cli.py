@@ -70,29 +70,77 @@ def _mpa(p: float) -> str:
     return f"{p / 1e6:.2f} MPa"
 
 
+def _kn(f: float) -> str:
+    return f"{f / 1e3:.2f} kN"
+
+
+# A suspect trial (it carries warnings) under --strict: this exit status (2 is bad input)
+EXIT_SUSPECT = 3
+
+
 def format_summary(s: dict[str, Any]) -> str:
-    """The short human summary of a trial (people's units)."""
-    lines = []
-    head = f"{s['motor']} motor, elevation {s['config']['mechanics']['elevation_deg']:g}°, " \
-           f"engine {s['engine']}"
-    lines.append(head)
+    """The short human summary of a trial (people's units).
+
+    The run's identity first, then the Table 1 verdict on the end position and
+    the cycle's outcome side by side; a run with warnings says SUSPECT on its
+    verdict line (the warnings follow the summary), never a clean "within".
+    """
+    from .plots import identity
+    from .table1 import band
+
+    c = s["config"]
+    lines = [identity(s) + f"; engine {s['engine']}"]
+    b = band(c["ammunition"]["kind"])
+    suspect = " — SUSPECT: the run carries warnings (below)" if s.get("suspect") else ""
     if s["rammed"]:
         lines.append(f"  rammed in          {s['t_ram']:.3f} s  (clearance taken up at "
                      f"{(s['t_engage'] or 0):.3f} s)")
         lines.append(f"  shell velocity     {s['v_shell_end']:.3f} m/s at the end position "
                      f"(rammer {s['v_rammer_end']:.3f} m/s)")
-        lo_hi = "0.3–3 m/s"
-        words = {"within": f"in Table 1's range ({lo_hi}, separate-loading projectile)",
-                 "below": f"BELOW Table 1 ({lo_hi}): the shell may fall back",
-                 "above": f"ABOVE Table 1 ({lo_hi}): too hard a ram"}
-        lines.append(f"  verdict            {s['verdict']}: {words[s['verdict']]}")
+        if s.get("engaged_at_end") is not None:
+            regime = "the rammer still pushing (linkage engaged)" if s["engaged_at_end"] else \
+                f"the shell coasting {s['gap_at_end'] * 1e3:.1f} mm ahead of the rammer head"
+            lines.append(f"  at the end         {regime}")
+        lines.append(f"  peak shell speed   {s['v_shell_max']:.3f} m/s before the end position")
+        words = {"within": f"in Table 1's range ({b.text()}, {b.label})",
+                 "marginal": f"inside some of Table 1's sources but not all ({b.text()}, "
+                             f"{b.label})",
+                 "below": f"BELOW Table 1 ({b.text()}, {b.label}): the shell may fall back",
+                 "above": f"ABOVE Table 1 ({b.text()}, {b.label}): too hard a ram"}
+        lines.append(f"  verdict            {s['verdict']}: {words[s['verdict']]}{suspect}")
     else:
         lines.append(f"  NOT RAMMED: {s['reason']} at {s['t_end']:.3f} s")
-        lines.append("  verdict            not rammed")
-    lines.append(f"  p1 peak / steady   {_mpa(s['p1_max'])} / {_mpa(s['p1_mean_steady'])}")
-    lines.append(f"  p2 peak / steady   {_mpa(s['p2_max'])} / {_mpa(s['p2_mean_steady'])}")
+        lines.append(f"  verdict            not rammed{suspect}")
+    if s.get("outcome") is not None:
+        shout = s["outcome"] if s["outcome"] == "seated" else s["outcome"].upper()
+        lines.append(f"  outcome            {shout}: {s['outcome_detail']}"
+                     f"{suspect if s['outcome'] == 'seated' else ''}")
+        if s.get("s_max") is not None:
+            margin = ("margin none (at this elevation nothing pulls the shell out)"
+                      if s["retention_margin"] is None else
+                      f"margin {s['retention_margin']:.2f} (retention + friction over the weight "
+                      "along the tray)")
+            lines.append(f"  seating            depth {s['s_max'] * 1e3:.1f} mm, band force peak "
+                         f"{_kn(s['f_band_max'])}, retention {_kn(s['f_retention'])}, {margin}")
+        if s.get("t_reverse") is not None:
+            lines.append(f"  reversal           {s['t_reverse']:.3f} s by the "
+                         f"{s['reverse_cause']}, held thrust {_kn(s['f_held'])}")
+        else:
+            lines.append("  reversal           none")
+        if s.get("cycle_time") is not None:
+            lines.append(f"  cycle              rammer back and at rest at "
+                         f"{s['cycle_time']:.3f} s; oil {s['oil_cycle'] * 1e3:.2f} L")
+        else:
+            lines.append(f"  cycle              NOT COMPLETE: {s['reason']} at {s['t_end']:.3f} s; "
+                         f"oil so far {s['oil_cycle'] * 1e3:.2f} L")
+    lines.append(f"  p1 peak / steady   {_mpa(s['p1_max'])} / {_mpa(s['p1_mean_steady'])}"
+                 + ("" if s.get("outcome") is None else
+                    f"  (whole cycle peak {_mpa(s['p1_max_cycle'])})"))
+    lines.append(f"  p2 peak / steady   {_mpa(s['p2_max'])} / {_mpa(s['p2_mean_steady'])}"
+                 + ("" if s.get("outcome") is None else
+                    f"  (whole cycle peak {_mpa(s['p2_max_cycle'])})"))
     lines.append(f"  mean supply flow   {s['q_supply_mean'] * 1e3:.3f} L/s "
-                 f"({s['q_supply_mean']:.3e} m³/s)")
+                 f"({s['q_supply_mean']:.3e} m³/s) during the ram")
     cav = "YES: a pressure reached the vapour floor" if s["cavitation"] else "no"
     lines.append(f"  cavitation         {cav}")
     return "\n".join(lines)
@@ -108,19 +156,26 @@ def cmd_trial(args: argparse.Namespace) -> int:
     if args.every < 1:
         raise ConfigError(f"--every {args.every}: use a whole number ≥ 1")
     out = check_out_dir(args.out if args.out else default_out("trial"))
-    bar = Progress(cfg["solver.duration"], f"ram ({args.engine})",
+    what = "cycle" if cfg["control.mode"] == "cycle" else "ram"
+    bar = Progress(cfg["solver.duration"], f"{what} ({args.engine})",
                    None if not args.quiet else False)
     try:
         result = run_trial(cfg, engine=args.engine, progress=bar)
     finally:
         bar.close()
     result.write(out, every=args.every, plot=not args.no_plot)
+    s = result.summary
     if not args.quiet:
-        print(format_summary(result.summary))
-        for w in result.summary["warnings"]:
+        print(format_summary(s))
+        for w in s["warnings"]:
             print(f"  warning            {w}")
         print(f"  written            {out}/timeseries.csv, summary.json"
               + ("" if args.no_plot else ", ram.png"))
+    if args.strict and s.get("suspect"):
+        print(f"rammer-mj trial: suspect result ({len(s['warnings'])} warning"
+              f"{'s' if len(s['warnings']) != 1 else ''}; see summary.json); exit status "
+              f"{EXIT_SUSPECT} (--strict)", file=sys.stderr)
+        return EXIT_SUSPECT
     return 0
 
 
@@ -149,7 +204,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version="rammer-mj 0.1.0")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    p = sub.add_parser("trial", help="run one ram headless and write its results")
+    p = sub.add_parser("trial", help="run one trial (a ram, or the whole cycle) headless and "
+                                     "write its results",
+                       epilog=f"exit status: 0 done; 2 bad input (nothing written); "
+                              f"{EXIT_SUSPECT} with --strict, a suspect trial (results written)")
     add_config_options(p)
     p.add_argument("--engine", choices=("mujoco", "reference"), default="mujoco",
                    help="mujoco (the simulation, default) or reference "
@@ -159,6 +217,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="write every N-th step to timeseries.csv (default 1)")
     p.add_argument("--no-plot", action="store_true", help="skip ram.png")
     p.add_argument("--quiet", "-q", action="store_true", help="no summary, no progress bar")
+    p.add_argument("--strict", action="store_true",
+                   help=f"exit with status {EXIT_SUSPECT} when the trial is suspect (it carries "
+                        "warnings); the results are written all the same")
     p.set_defaults(func=cmd_trial)
 
     p = sub.add_parser("keys", help="list the configuration keys, defaults and sources")

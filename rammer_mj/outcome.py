@@ -145,7 +145,8 @@ def duration_warning(config: Config, series: dict[str, np.ndarray], *, rammed: b
         what = "the ram did not reach the end position" if cycle is None else \
             "the cycle did not complete"
         return [f"{what} within solver.duration = {t_max:g} s: the shell got to "
-                f"{x_top * 1e3:.0f} mm of {L * 1e3:.0f} mm (now at {x_final * 1e3:.0f} mm); "
+                f"{x_top * 1e3:.0f} mm of {L * 1e3:.0f} mm (now at "
+                f"{max(x_final, 0.0) * 1e3:.0f} mm); "
                 "raise solver.duration"]
     s = x_final - L
     where = f"{s * 1e3:.1f} mm into the cone" if s > 0 else \
