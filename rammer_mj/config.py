@@ -307,6 +307,26 @@ def _check_control(v: Mapping[str, Any]) -> None:
         raise ConfigError(
             f"config: control.home_position = {v['control.home_position']:g} m is beyond the "
             f"stroke; use less than linear.stroke = {h:g} m", "control.home_position")
+    x_arm = v["control.arm_position"]
+    if x_flick is not None and x_flick < x_arm:
+        # nothing reverses before arming (§7b): the flick would come at x_arm, not here
+        raise ConfigError(
+            f"config: control.reverse_position = {x_flick:g} m is before control.arm_position "
+            f"= {x_arm:g} m, where the switch is armed; use control.reverse_position ≥ "
+            f"{x_arm:g} m, or lower control.arm_position", "control.reverse_position")
+    if x_flick is None and v["control.reverse_delay"] >= v["control.hold_timeout"]:
+        raise ConfigError(
+            f"config: control.reverse_delay = {v['control.reverse_delay']:g} s is not shorter "
+            f"than control.hold_timeout, so the pressure switch could never reverse before the "
+            f"timeout; use control.reverse_delay < {v['control.hold_timeout']:g} s",
+            "control.reverse_delay")
+    if v["motor"] == "rotary" and v["control.home_position"] >= x_arm:
+        # the rotary rammer reverses beyond x_arm; at home it goes to neutral (§7c)
+        raise ConfigError(
+            f"config: control.home_position = {v['control.home_position']:g} m is not below "
+            f"control.arm_position = {x_arm:g} m, so the distributor would close the moment the "
+            f"rammer reverses; use control.home_position < {x_arm:g} m",
+            "control.home_position")
 
 
 # control.reverse_pressure, unless given: this share of the mean source pressure (MODEL.md §7b:

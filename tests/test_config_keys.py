@@ -56,6 +56,15 @@ def test_optional_reverse_position_round_trips_through_toml():
     ("control.arm_position=1.7", "control.arm_position"),
     ("control.home_position=1.8", "control.home_position"),
     ("control.mode=flick", "control.mode"),
+    ("control.mode=1", "control.mode"),
+    # the §7b switches must be able to act: a flick before the switch is armed, a
+    # pressure switch whose delay outlasts the timeout, a rotary neutral before arming
+    ("control.reverse_position=0.5", "control.reverse_position"),
+    ("control.reverse_delay=1.0", "control.reverse_delay"),
+    ("control.reverse_delay=-0.01", "control.reverse_delay"),
+    ("control.hold_timeout=0", "control.hold_timeout"),
+    ("control.switch_time=-1", "control.switch_time"),
+    ("control.reverse_pressure=nan", "control.reverse_pressure"),
     ("seating.retention_ratio=1.5", "seating.retention_ratio"),
     ("seating.engraving_stiffness=0", "seating.engraving_stiffness"),
     ("ammunition.kind=shell", "ammunition.kind"),
@@ -65,6 +74,21 @@ def test_bad_control_and_seating_input(override, key):
     with pytest.raises(ConfigError) as err:
         load_config(overrides=[override])
     assert err.value.key == key and key in str(err.value) and "\n" not in str(err.value)
+
+
+def test_contradictions_that_name_both_keys():
+    with pytest.raises(ConfigError, match=r"control.home_position .*control.arm_position"):
+        load_config(overrides={"motor": "rotary", "control.home_position": 0.9})
+    with pytest.raises(ConfigError, match=r"control.reverse_position .*control.arm_position"):
+        load_config(overrides={"control.reverse_position": 0.6, "control.arm_position": 0.7})
+    # a flick before the default arming point is fine once the arming point is lowered
+    ok = load_config(overrides={"control.reverse_position": 0.6, "control.arm_position": 0.5})
+    assert ok["control.reverse_position"] == 0.6
+    # the linear motor has no neutral: its home_position is not checked against arming
+    assert load_config(overrides={"control.home_position": 0.9})["control.home_position"] == 0.9
+    # a long delay is fine with the position switch, which does not use it
+    assert load_config(overrides={"control.reverse_position": 1.2,
+                                  "control.reverse_delay": 2.0})["control.reverse_delay"] == 2.0
 
 
 def test_ram_mode_with_seating_keys_is_fine():
