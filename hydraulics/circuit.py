@@ -86,6 +86,15 @@ class Circuit:
         self.valve = ramp
         self.advance, self.sync = ported_stepper(self, ramp)
 
+    def settle(self, t: float) -> bool:
+        """Once the distributor's ramp has ended, step its end position on the fast
+        stepper for a standing valve; True if it swapped (fetch ``advance`` again)."""
+        v = self.valve
+        if v is None or v.g_from == v.g_to or not v.settled(t):
+            return False
+        self.set_valve(ValveRamp.steady(v.g_to, v.label))
+        return True
+
     def reverse(self, t: float, switch_time: float) -> None:
         """§7c: start the switch extend → retract at ``t``."""
         self.set_valve(reversal.switching(self.conductances(t), self.retract_conductances(),

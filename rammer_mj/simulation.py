@@ -161,17 +161,19 @@ class Simulation:
         # the cycle (MODEL.md §7): control, distributor, band
         ctl = _Control(cfg, dt) if cycle else None
         pending = None       # a distributor move decided at one step, made at the next
+        settled = True       # the distributor stands (extend, or a finished ramp)
         armed = False
         reversed_ = False
         in_cone = False
         s_p = 0.0
         sp_applied = -1.0
-        cone: list[tuple[int, float]] = []     # (step, s_p used) while the band acts
+        half_dt = 0.5 * dt
         k_e, eta = cfg["seating.engraving_stiffness"], cfg["seating.retention_ratio"]
         t_left_cone = None
-        home_linear = HOME_LINEAR
         x_home = cfg["control.home_position"]
-        t_closed = math.inf   # rotary: neutral's closing ramp finished
+        # home: the linear rammer on its back stop; the rotary one within x_home with
+        # neutral's closing ramp finished (from step n_home on)
+        x_back, n_home = (x_home, n_max + 1) if rotary else (HOME_LINEAR, 0)
         n_rest = None
         rest_steps = int(round(REST_TIME_CYCLE / dt))
         cycle_time = None
@@ -184,12 +186,17 @@ class Simulation:
                 if pending == "neutral":
                     circuit.neutral(t, cfg["rotary.opening_time"])
                     ctl.t_neutral = t
-                    t_closed = t + cfg["rotary.opening_time"]
+                    n_home = n + int(math.ceil(cfg["rotary.opening_time"] / dt - 1e-9))
                 else:
                     circuit.reverse(t, cfg["control.switch_time"])
                     ctl.t_reverse, ctl.cause, reversed_ = t, pending, True
                 advance = circuit.advance
                 pending = None
+                settled = False
+            elif not settled and circuit.settle(t):
+                # the ramp is over: the standing distributor on its fast stepper
+                advance = circuit.advance
+                settled = True
             vd = v[idrive_v]
             hyd = advance(t, dt, q[idrive_q], vd, (vd - drive_v_prev) / dt if n else 0.0)
             ctrl[0] = hyd[0]
@@ -202,10 +209,13 @@ class Simulation:
                 elif rotary and ctl.t_neutral is None and q[ir] <= x_home:
                     pending = "neutral"
                 if in_cone:
-                    # MODEL.md §7a: the band's set [−F_hold, k_e s_p] as bias + frictionloss
-                    sp, bias, fl = step_set(q[is_] - L, v[iv_s], dt, s_p, k_e, eta, f_tray)
-                    cone.append((n, sp))
+                    # MODEL.md §7a: the band's set [−F_hold, k_e s_p] as bias + frictionloss,
+                    # with the plastic set at mid-step (seating.step_set); rewritten only
+                    # when it changes (a shell at rest in the cone keeps its settings)
+                    s_mid = q[is_] - L + half_dt * v[iv_s]
+                    sp = s_p if s_p >= s_mid else s_mid
                     if sp != sp_applied:
+                        _, bias, fl = step_set(q[is_] - L, v[iv_s], dt, s_p, k_e, eta, f_tray)
                         qfrc_applied[iv_s] = bias
                         frictionloss[iv_s] = fl
                         sp_applied = sp
@@ -242,14 +252,14 @@ class Simulation:
             elif n >= n_stall and not armed and not offload:
                 reason, ended = "stalled", True
             if cycle:
-                if xs >= L and not rammed:
+                if not rammed and xs >= L:
                     rammed = True
                     end_state = _crossing(q_prev, v_prev, q, v, ir, is_, iv_r, iv_s, dt, L, n)
-                if xs > L:
-                    if not in_cone:
-                        in_cone = True
-                    if xs - L > s_p:
-                        s_p = xs - L
+                s_now = xs - L
+                if s_now > 0.0:
+                    in_cone = True
+                    if s_now > s_p:
+                        s_p = s_now
                 elif in_cone:
                     in_cone = False
                     t_left_cone = t + dt * (q_prev[is_] - L) / (q_prev[is_] - xs)
@@ -258,8 +268,8 @@ class Simulation:
                     sp_applied = -1.0
                 if reversed_:
                     # "cycle complete": home, and both bodies at rest for REST_TIME_CYCLE
-                    home = (n * dt >= t_closed and xr <= x_home) if rotary else xr <= home_linear
-                    if home and abs(v[iv_r]) < REST_SPEED_CYCLE and abs(v[iv_s]) < REST_SPEED_CYCLE:
+                    if xr <= x_back and n >= n_home and abs(v[iv_r]) < REST_SPEED_CYCLE \
+                            and abs(v[iv_s]) < REST_SPEED_CYCLE:
                         if n_rest is None:
                             n_rest = n
                         elif n - n_rest >= rest_steps:
@@ -307,10 +317,17 @@ class Simulation:
         if offload:
             f_link[:] = 0.0
         f_band = np.zeros(len(p1))
-        if cone:
-            steps, sp_step = (np.asarray(a) for a in zip(*cone, strict=True))
-            f_band[steps] = band_force(
-                v_s[steps], f_link[steps], sp_step, k_e=k_e, eta=eta, m_s=self.m_s,
+        cone = np.zeros(0, dtype=int)
+        sp_step = np.zeros(0)
+        if cycle:
+            # the band's steps and the s_p each used, as the loop had them: in the cone
+            # at a step's start; s_p the deepest s so far, or the mid-step s if deeper
+            s_all = x_s - L
+            cone = np.nonzero(s_all > 0.0)[0]
+            s_p_run = np.maximum.accumulate(np.maximum(s_all, 0.0))
+            sp_step = np.maximum(s_p_run, s_all + half_dt * v_s)[cone]
+            f_band[cone] = band_force(
+                v_s[cone], f_link[cone], sp_step, k_e=k_e, eta=eta, m_s=self.m_s,
                 g_sin=GRAVITY * math.sin(math.radians(cfg["mechanics.elevation_deg"])))
         series = {
             "t": np.arange(len(p1)) * dt,
@@ -338,7 +355,8 @@ class Simulation:
             cfg, "mujoco", series, rammed=rammed, t_ram=t_ram, v_shell_end=v_s_end,
             v_rammer_end=v_r_end, t_engage=t_engage, reason=reason,
             cavitation=circuit.cavitation, t_end=t_end,
-            extra={"qpos": qarr, "model": m, "f_max": self.limits.f_max},
+            extra={"qpos": qarr, "model": m, "f_max": self.limits.f_max,
+                   "band_steps": (cone, sp_step)},
             warnings=self.limits.warnings, x_rammer_end=x_r_end, oil=circuit.oil,
             cycle=events)
 

@@ -92,6 +92,28 @@ def test_ported_stepper_in_the_extend_position_is_the_extend_circuit(make):
     assert b.oil == pytest.approx(a.oil, rel=1e-10)
 
 
+@pytest.mark.parametrize("make", [_linear, _rotary])
+@pytest.mark.parametrize("where", ["retract", "closed"])
+def test_standing_valve_stepper_is_the_general_one(make, where):
+    """The fused stepper of a standing retract (or closed) distributor and the general
+    five-path stepper are the same equations."""
+    from hydraulics.ported import _general_stepper, ported_stepper
+
+    a, b = make(), make()
+    a.reset(1.0e6, 3.0e6)
+    b.reset(1.0e6, 3.0e6)
+    g = a.retract_conductances() if where == "retract" else CLOSED
+    ramp = ValveRamp.steady(g)
+    fa, _ = ported_stepper(a, ramp)
+    fb, _ = _general_stepper(b, ramp)
+    assert fa.__code__ is not fb.__code__           # really the fused one
+    dt, v = 1e-4, (-0.6 if make is _linear else -0.6 / 0.022)
+    for k in range(2000):
+        ra = fa(k * dt, dt, 1.5 + v * k * dt, v, 0.0)
+        rb = fb(k * dt, dt, 1.5 + v * k * dt, v, 0.0)
+        assert ra == pytest.approx(rb, rel=1e-11, abs=1e-12)
+
+
 def _retract_speed(c, mass, damping, weight=0.0, ratio=1.0, t_end=2.0, dt=1e-4, x0=1.6):
     """Couple the circuit to a damped mass (x = ratio·q) and run it until steady."""
     q, w = x0 / ratio, 0.0
