@@ -54,7 +54,8 @@ def server():
 def app():
     """One app (no playback thread: frames only when a test asks), with one default ram."""
     with _server() as s:
-        a = ViewerApp(rammer_mj.load_config(), server=s, start_loop=False)
+        a = ViewerApp(rammer_mj.load_config(overrides={"control.mode": "ram"}), server=s,
+                      start_loop=False)
         assert a.request_ram() is not None
         assert a.wait_idle(60)
         yield a
@@ -273,7 +274,7 @@ def test_unstable_time_step_shows_the_cli_message(app):
 
 def test_inputs_are_in_peoples_units(app):
     cfg = app.config_from_gui()
-    assert cfg == rammer_mj.load_config()
+    assert cfg == rammer_mj.load_config(overrides={"control.mode": "ram"})   # the fixture's
     assert app.inputs["stiffness"].value == 200.0           # kN/m
     assert app.inputs["clearance"].value == 20.0            # mm
     assert app.inputs["pressure"].value == 3.9              # MPa
