@@ -400,8 +400,10 @@ class _Control:
             elif p1 >= self.p_rev:
                 if self.above_since is None:
                     # the delay runs from the crossing, or from arming if p1 was above then
-                    dp = p1 - self.p_prev
-                    crossed = t - (self.dt * (p1 - self.p_rev) / dp if dp > 0 else 0.0)
+                    if self.p_prev >= self.p_rev:     # above already before arming
+                        crossed = -math.inf
+                    else:                             # crossed inside the last step
+                        crossed = t - self.dt * (p1 - self.p_rev) / (p1 - self.p_prev)
                     self.above_since = max(crossed, self.t_arm)
                 if t_next - self.above_since >= self.delay - 1e-12:
                     cause = "pressure switch"
