@@ -172,14 +172,14 @@ def _retract_stepper(circuit, g_s2: float, g_t1: float):
     order of additions (a test holds the two equal to rounding).
     """
     src, c1, c2 = circuit.source, circuit.chamber1, circuit.chamber2
-    pressure = src.pressure
+    p_mean, p_amp, w = src.p_mean, src.p_amp, 2.0 * math.pi * src.frequency
     pcr2 = circuit.p_cr * circuit.p_cr
     p_T = circuit.tank_pressure
     D1, D2 = circuit.D1, circuit.D2
     C01, bl1, l1, s1 = c1.C0, c1.bLS, c1.l0, c1.sign
     C02, bl2, l2, s2 = c2.C0, c2.bLS, c2.l0, c2.sign
     Z1, Z2, pv1, pv2 = c1.Z, c2.Z, c1.p_vap, c2.p_vap
-    sqrt = math.sqrt
+    sqrt, sin = math.sqrt, math.sin
     p1, p2, cav, oil = circuit.p1, circuit.p2, circuit.cavitation, circuit.oil
     qs = qa = qb = 0.0
 
@@ -188,7 +188,10 @@ def _retract_stepper(circuit, g_s2: float, g_t1: float):
         h = 0.5 * dt
         xh, vh = x + v * h + 0.5 * acc * h * h, v + acc * h
         xe, ve = x + v * dt + 0.5 * acc * dt * dt, v + acc * dt
-        g0, gh, ge = pressure(t), pressure(t + h), pressure(t + dt)
+        # eq. 15 at the stage times (PulsatingSource.pressure, inlined)
+        g0 = p_mean + p_amp * sin(w * t)
+        gh = p_mean + p_amp * sin(w * (t + h))
+        ge = p_mean + p_amp * sin(w * (t + dt))
         C1 = C01 + bl1 * (l1 + s1 * x)
         C1 = C1 if C1 > C01 else C01
         C2 = C02 + bl2 * (l2 + s2 * x)

@@ -156,7 +156,7 @@ class Simulation:
         v = qvel.tolist()
         next_report = _CHUNK
         ended = False
-        end_state = None   # (x_r, v_r, v_s, tau, n) at the end position's crossing
+        end_state = None   # (x_r, v_r, v_s, t_ram) at the end position's crossing
 
         # the cycle (MODEL.md §7): control, distributor, band
         ctl = _Control(cfg, dt) if cycle else None
