@@ -73,7 +73,8 @@ def _probe(elevation, flick):
     r = _trial(mechanics__elevation_deg=elevation, control__reverse_position=flick,
                mechanics__ram_length=1.727, solver__duration=2.0)
     t_rev = r.summary["t_reverse"]
-    free = (r["t"] > t_rev) & (r["force_link"] == 0.0) & (r["v_shell"] > 0.05)
+    free = (r["t"] > t_rev) & (r["force_link"] == 0.0) & (r["v_shell"] > 0.05) & \
+        (r["x_shell"] < 1.727)
     x, v = r["x_shell"][free], r["v_shell"][free]
     order = np.argsort(v)               # v falls monotonically in free flight
     return lambda v_a: float(np.interp(v_a, v[order], x[order]))
