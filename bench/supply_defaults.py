@@ -87,7 +87,8 @@ def closed_loop(node: SupplyNode, first, iterations: int = 10, tol: float = 1e3)
                 return float(spline(min(max(tt, 0.0), t_hi)))
 
             plant.p_source = p_source
-            res = rammer_mj.run_trial(engine="reference")
+            res = rammer_mj.run_trial(rammer_mj.load_config(overrides={"control.mode": "ram"}),
+                                      engine="reference")
             t_new = np.asarray(res["t"])
             p_new = spline(np.minimum(t_new, t_hi))
             change = math.inf if p_prev is None else float(np.max(np.abs(
@@ -108,7 +109,7 @@ def main() -> int:
 
     import rammer_mj
 
-    cfg = rammer_mj.load_config()
+    cfg = rammer_mj.load_config(overrides={"control.mode": "ram"})  # the ram of eq. 15
     node = SupplyNode.from_config(defaults())
     print("§8 supply defaults (all 'assumed'):")
     for key, value, unit, _src, _doc in PARAMETERS:

@@ -10,7 +10,12 @@ Each physical part is a small piece that can be used and tested alone:
   motor with its distributor (§3b), which the simulation steps once per time step;
 - :mod:`hydraulics.pump`, :mod:`hydraulics.accumulator`, :mod:`hydraulics.relief`,
   :mod:`hydraulics.supply`: the supply behind p_G (MODEL.md §8), a node at p_s fed by a
-  pressure-compensated pump, buffered by a gas accumulator and capped by a relief valve.
+  pressure-compensated pump, buffered by a gas accumulator and capped by a relief valve;
+- :mod:`hydraulics.valve`: the distributor's five paths as conductances ramping in
+  time, and :mod:`hydraulics.reversal`: its positions and moves for the reversal and
+  the return stroke (§7c: switching, the linear retract circuit, the rotary port
+  swap, closed-centre neutral);
+- :mod:`hydraulics.ported`: the stepper for any distributor position.
 
 SI units throughout; gauge pressures (tank = 0 Pa).  Nothing here knows MuJoCo.
 """
@@ -24,9 +29,13 @@ from .pump import CompensatedPump
 from .relief import ReliefValve
 from .source import PulsatingSource
 from .supply import SupplyNode
+from .valve import CLOSED, PATHS, ValveRamp
 
 __all__ = [
+    "CLOSED",
+    "PATHS",
     "Accumulator",
+    "ValveRamp",
     "Chamber",
     "CompensatedPump",
     "Circuit",

@@ -429,7 +429,7 @@ def test_default_supply_reproduces_eq15_for_the_default_ram():
     """MODEL.md §8: mean p_s and its 15 Hz ripple within 5 % of eq. 15 (open loop)."""
     import rammer_mj
 
-    ram = rammer_mj.run_trial()
+    ram = rammer_mj.run_trial(rammer_mj.load_config(overrides={"control.mode": "ram"}))
     t, q = np.asarray(ram["t"]), np.asarray(ram["q_supply"])
     node = SupplyNode.from_config(defaults())
     assert node.pump.q_max > q.max()                    # the flow limit is above the demand
