@@ -159,10 +159,14 @@ def timeseries_csv(series: dict[str, np.ndarray], every: int = 1) -> str:
     rows = np.arange(0, n, every)
     if n and rows[-1] != n - 1:
         rows = np.append(rows, n - 1)
-    data = np.column_stack([np.asarray(series[name], dtype=float)[rows] for name in names])
-    header = ",".join(names)
-    lines = [header]
-    lines.extend(",".join(f"{v:.9g}" for v in row) for row in data)
+    cells = []
+    for name in names:
+        col = np.asarray(series[name])[rows]
+        # a word column (CYCLE.md: ``distributor``) is written as it is
+        cells.append([str(v) for v in col] if col.dtype.kind in "OUS"
+                     else [f"{v:.9g}" for v in col.astype(float)])
+    lines = [",".join(names)]
+    lines.extend(",".join(row) for row in zip(*cells, strict=True))
     return "\n".join(lines) + "\n"
 
 

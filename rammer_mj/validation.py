@@ -1,49 +1,100 @@
 """The MuJoCo trial against the independent reference: the cases and the error measures.
 
-The accuracy bounds (issues 2 and 3), over the whole ram: max |Δv_shell| ≤ 1 %
+Ram mode (``CASES``, issues 2 and 3), over the whole ram: max |Δv_shell| ≤ 1 %
 and max |Δv_rammer| ≤ 2 % of the peak shell velocity, max |Δp| ≤ 2 % of the
 peak pressure, t_ram within 2 ms, v_shell_end within 1 %.
+
+Cycle mode (``CYCLE_CASES``, issue 8: both motors, 0–75°, flick and pressure
+switch, one that falls back, one with a soft linkage, one rough tray), over
+the whole cycle on the common time grid: max |Δv_shell| and max |Δv_rammer|
+≤ 1 % of that velocity's peak |v| in the reference, max |Δp| ≤ 2 % of the
+peak pressure, s_max within 2 %, the same outcome, cycle time within 5 ms.
+The pointwise measures leave out the samples from one step before to
+``IMPACT_WINDOW`` after each inelastic impact of the reference (the rammer on
+a stop, the shell on its retainer): there the reference's velocity jumps, and
+a soft MuJoCo stop that takes a few steps to arrest the body differs there by
+a large share of the peak however good it is elsewhere.  The window is also
+the tolerance on the impact's time: a body arrested earlier than one step before
+the reference's impact, or still moving after the window, is caught by the
+pointwise measures on either side of it.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
 
 from .results import TrialResult
 
-__all__ = ["BOUNDS", "CASES", "engine_errors", "within_bounds"]
+__all__ = ["BOUNDS", "CASES", "CYCLE_BOUNDS", "CYCLE_CASES", "IMPACT_WINDOW", "cycle_errors",
+           "engine_errors", "reference_impacts", "within_bounds", "within_cycle_bounds"]
 
 BOUNDS = {"v_shell": 0.01, "v_rammer": 0.02, "p": 0.02, "t_ram": 2e-3, "v_end": 0.01}
 
-# Configurations that exercise every mode the reference switches between.
+_RAM = {"control.mode": "ram"}
+
+# Configurations that exercise every mode the reference switches between (ram mode: the
+# trial ends at the end position, the paper's scope).
 CASES: dict[str, dict[str, Any]] = {
-    "linear-default": {},
-    "linear-60deg": {"mechanics.elevation_deg": 60.0},
-    "linear-soft-rough": {"mechanics.linkage_stiffness": 5e4, "mechanics.tray_friction": 0.25},
-    "linear-damped-no-weight-30deg": {"mechanics.linkage_damping": 500.0,
+    "linear-default": {**_RAM},
+    "linear-60deg": {**_RAM, "mechanics.elevation_deg": 60.0},
+    "linear-soft-rough": {**_RAM, "mechanics.linkage_stiffness": 5e4,
+                          "mechanics.tray_friction": 0.25},
+    "linear-damped-no-weight-30deg": {**_RAM, "mechanics.linkage_damping": 500.0,
                                       "mechanics.rammer_weight": False,
                                       "mechanics.elevation_deg": 30.0},
-    "linear-stiff-70deg": {"mechanics.linkage_stiffness": 1e6, "mechanics.elevation_deg": 70.0},
-    "linear-damped-2000": {"mechanics.linkage_damping": 2000.0},
-    "linear-very-stiff": {"mechanics.linkage_stiffness": 1e7},
-    "linear-losses": {"hydraulics.loss_Z1": 1e-10, "hydraulics.loss_Z2": 1e-10},
-    "linear-no-clearance-no-friction": {"mechanics.clearance": 0.0,
+    "linear-stiff-70deg": {**_RAM, "mechanics.linkage_stiffness": 1e6,
+                           "mechanics.elevation_deg": 70.0},
+    "linear-damped-2000": {**_RAM, "mechanics.linkage_damping": 2000.0},
+    "linear-very-stiff": {**_RAM, "mechanics.linkage_stiffness": 1e7},
+    "linear-losses": {**_RAM, "hydraulics.loss_Z1": 1e-10, "hydraulics.loss_Z2": 1e-10},
+    "linear-no-clearance-no-friction": {**_RAM, "mechanics.clearance": 0.0,
                                         "mechanics.tray_friction": 0.0},
-    "linear-minus-5deg-long-ram": {"mechanics.elevation_deg": -5.0,
+    "linear-minus-5deg-long-ram": {**_RAM, "mechanics.elevation_deg": -5.0,
                                    "mechanics.ram_length": 1.72},
-    "linear-surging-source-30deg": {"source.pressure_mean": 2e6, "source.pressure_amplitude": 2e6,
+    "linear-surging-source-30deg": {**_RAM, "source.pressure_mean": 2e6,
+                                    "source.pressure_amplitude": 2e6,
                                     "source.pulsation_frequency": 2.5,
                                     "mechanics.elevation_deg": 30.0},
-    "rotary-default": {"motor": "rotary"},
-    "rotary-instant-distributor": {"motor": "rotary", "rotary.opening_time": 0.0},
-    "rotary-60deg": {"motor": "rotary", "mechanics.elevation_deg": 60.0},
-    "rotary-soft": {"motor": "rotary", "mechanics.linkage_stiffness": 5e4},
-    "rotary-damped-no-weight-30deg": {"motor": "rotary", "mechanics.linkage_damping": 500.0,
+    "rotary-default": {**_RAM, "motor": "rotary"},
+    "rotary-instant-distributor": {**_RAM, "motor": "rotary", "rotary.opening_time": 0.0},
+    "rotary-60deg": {**_RAM, "motor": "rotary", "mechanics.elevation_deg": 60.0},
+    "rotary-soft": {**_RAM, "motor": "rotary", "mechanics.linkage_stiffness": 5e4},
+    "rotary-damped-no-weight-30deg": {**_RAM, "motor": "rotary",
+                                      "mechanics.linkage_damping": 500.0,
                                       "mechanics.rammer_weight": False,
                                       "mechanics.elevation_deg": 30.0},
 }
+
+# Whole cycles (control.mode = "cycle", the default): seating, reversal, return.
+CYCLE_CASES: dict[str, dict[str, Any]] = {
+    # pressure switch, seated, the rammer back on its stop / braked by neutral
+    "linear-cycle-default": {},
+    "rotary-cycle-default": {"motor": "rotary"},
+    "linear-cycle-70deg": {"mechanics.elevation_deg": 70.0},
+    "rotary-cycle-45deg": {"motor": "rotary", "mechanics.elevation_deg": 45.0},
+    # flick ramming: the position switch reverses, the shell flies on into the cone
+    "linear-flick-30deg": {"mechanics.elevation_deg": 30.0, "control.reverse_position": 1.5},
+    "rotary-flick": {"motor": "rotary", "control.reverse_position": 1.4},
+    # a weak band at 75°: the shell is pulled out by its weight and slides back down
+    "linear-falls-back-75deg": {"mechanics.elevation_deg": 75.0,
+                                "seating.retention_ratio": 0.03},
+    # a soft linkage (the rammer reaches its front stop against the seated shell)
+    "linear-soft-linkage-30deg": {"mechanics.linkage_stiffness": 5e4,
+                                  "mechanics.elevation_deg": 30.0},
+    # a rough tray at 60°
+    "rotary-rough-tray-60deg": {"motor": "rotary", "mechanics.tray_friction": 0.3,
+                                "mechanics.elevation_deg": 60.0},
+    # a switch pressure the source never reaches: the timeout reverses
+    "linear-timeout": {"control.reverse_pressure": 4.5e6},
+}
+
+CYCLE_BOUNDS = {"v_shell": 0.01, "v_rammer": 0.01, "p": 0.02, "s_max": 0.02, "outcome": 0.0,
+                "cycle_time": 5e-3}
+
+IMPACT_WINDOW = 5e-3  # s after an impact of the reference left out of the pointwise measures
 
 
 def engine_errors(a: TrialResult, b: TrialResult) -> dict[str, float]:
@@ -68,3 +119,59 @@ def engine_errors(a: TrialResult, b: TrialResult) -> dict[str, float]:
 
 def within_bounds(errors: dict[str, float]) -> bool:
     return all(errors[k] <= BOUNDS[k] for k in errors)
+
+
+def reference_impacts(b: TrialResult) -> list[float]:
+    """Times of the reference's inelastic impacts: the rammer on a stop, the shell on its
+    retainer after it had moved."""
+    times = [t for t, _, _ in b.extra.get("impacts", [])]
+    times += [t for t, what in b.extra.get("events", []) if what == "shell lands on the retainer"]
+    return sorted(times)
+
+
+def _impact_mask(t: np.ndarray, impacts: list[float], dt: float) -> np.ndarray:
+    keep = np.ones(t.size, dtype=bool)
+    for ti in impacts:
+        keep &= ~((t >= ti - dt) & (t <= ti + IMPACT_WINDOW))
+    return keep
+
+
+def cycle_errors(a: TrialResult, b: TrialResult) -> dict[str, float]:
+    """Errors of cycle trial ``a`` against the reference cycle ``b`` (see the module docstring).
+
+    ``outcome`` is 0 when both give the same outcome, else 1; ``s_max`` and
+    ``cycle_time`` are 0 when neither has one, inf when only one does.
+    """
+    n = min(len(a["t"]), len(b["t"]))
+    if not np.allclose(a["t"][:n], b["t"][:n]):
+        raise ValueError("the two trials are not on the same time grid")
+    t = b["t"][:n]
+    dt = float(t[1] - t[0]) if n > 1 else 0.0
+    keep = _impact_mask(t, reference_impacts(b), dt)
+
+    def err(col: str, scale: float) -> float:
+        d = np.abs(a[col][:n] - b[col][:n])[keep]
+        return float(d.max()) / scale if d.size else 0.0
+
+    p_pk = float(max(b["p1"].max(), b["p2"].max()))
+    sa, sb = a.summary, b.summary
+    out = {
+        "v_shell": err("v_shell", float(np.abs(b["v_shell"]).max())),
+        "v_rammer": err("v_rammer", float(np.abs(b["v_rammer"]).max())),
+        "p": max(err("p1", p_pk), err("p2", p_pk)),
+        "outcome": 0.0 if sa.get("outcome") == sb["outcome"] else 1.0,
+    }
+    if sb["s_max"] is None or sa.get("s_max") is None:
+        out["s_max"] = 0.0 if sb["s_max"] is None and sa.get("s_max") is None else math.inf
+    else:
+        out["s_max"] = abs(sa["s_max"] / sb["s_max"] - 1) if sb["s_max"] > 0 else \
+            abs(sa["s_max"] - sb["s_max"])
+    ca, cb = sa.get("cycle_time"), sb["cycle_time"]
+    out["cycle_time"] = (0.0 if ca is None and cb is None else
+                         math.inf if ca is None or cb is None else abs(ca - cb))
+    return out
+
+
+def within_cycle_bounds(errors: dict[str, float]) -> bool:
+    """True when every measure is within CYCLE_BOUNDS."""
+    return all(errors[k] <= CYCLE_BOUNDS[k] for k in errors)

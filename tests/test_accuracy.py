@@ -66,13 +66,14 @@ def test_halving_the_step_changes_the_result_less_than_the_error_bound(motor):
     assert abs(a.summary["t_ram"] - b.summary["t_ram"]) < 2e-3
 
 
-NOT_RAMMED = {
-    "fell-back": ({"motor": "rotary", "mechanics.elevation_deg": 75.0,
+NOT_RAMMED = {  # ram mode: the paper's scope, where these are the reasons a ram fails
+    "fell-back": ({"control.mode": "ram", "motor": "rotary", "mechanics.elevation_deg": 75.0,
                    "source.pressure_mean": 1.5e6, "source.pressure_amplitude": 1.5e6,
                    "source.pulsation_frequency": 1.0}, "fell back"),
-    "stroke-stop-75deg": ({"mechanics.linkage_stiffness": 200.0,
+    "stroke-stop-75deg": ({"control.mode": "ram", "mechanics.linkage_stiffness": 200.0,
                            "mechanics.elevation_deg": 75.0}, "stroke stop"),
-    "stroke-stop-rough": ({"mechanics.linkage_stiffness": 300.0, "mechanics.elevation_deg": 60.0,
+    "stroke-stop-rough": ({"control.mode": "ram", "mechanics.linkage_stiffness": 300.0,
+                           "mechanics.elevation_deg": 60.0,
                            "mechanics.tray_friction": 0.5}, "stroke stop"),
 }
 

@@ -12,14 +12,15 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-import rammer_mj.reference as reference
+import rammer_mj.reference.chain as chain
 from rammer_mj.config import Config
 from rammer_mj.reference import GRAVITY, ReferenceSolverError, run_reference
 from rammer_mj.results import COLUMNS
 
 
 def cfg(**kw) -> Config:
-    return Config({k.replace("__", "."): v for k, v in kw.items()})
+    """A ram-mode configuration (the paper's scope: the trial ends at the end position)."""
+    return Config({"control.mode": "ram", **{k.replace("__", "."): v for k, v in kw.items()}})
 
 
 @pytest.fixture(scope="module")
@@ -275,7 +276,8 @@ def test_retainer_holds_shell_back():
 ])
 def test_vapour_floor_never_crossed(motor, extra):
     """A source dipping to 0 at 5 Hz under a moving rammer cavitates; p stays on the floor."""
-    c = Config({"motor": motor, "source.pressure_mean": 2e6, "source.pressure_amplitude": 2e6,
+    c = Config({"control.mode": "ram", "motor": motor, "source.pressure_mean": 2e6,
+                "source.pressure_amplitude": 2e6,
                 "source.pulsation_frequency": 5.0, **extra})
     r = run_reference(c, offload=True)
     p_vap = -1e5
@@ -320,7 +322,7 @@ def test_stroke_stop_after_the_rammer_hits_its_front_stop():
 
 
 def test_fell_back():
-    c = Config({"motor": "rotary", "mechanics.elevation_deg": 75.0,
+    c = Config({"control.mode": "ram", "motor": "rotary", "mechanics.elevation_deg": 75.0,
                 "source.pressure_mean": 1.5e6, "source.pressure_amplitude": 1.5e6,
                 "source.pulsation_frequency": 1.0})
     r = run_reference(c)
@@ -337,10 +339,12 @@ def test_duration_exceeded(offload):
 
 
 def test_stalled_if_never_engaged_by_the_end():
-    """A drive too weak to lift the rammer off its back stop at 75°."""
+    """A drive too weak to lift the rammer off its back stop at 75°: no progress of 1 mm in
+    0.5 s from the start is "stalled" at exactly 0.5 s (CYCLE.md's rule)."""
     r = run_reference(cfg(mechanics__elevation_deg=75.0, source__pressure_mean=5e4,
-                          source__pressure_amplitude=0.0, solver__duration=0.3))
+                          source__pressure_amplitude=0.0, solver__duration=0.8))
     assert r.summary["reason"] == "stalled" and r.summary["t_engage"] is None
+    assert r.summary["t_end"] == pytest.approx(0.5, abs=1e-12)
     assert np.all(r["x_rammer"] == 0.0) and np.all(r["v_rammer"] == 0.0)
 
 
@@ -356,6 +360,6 @@ def test_converged_in_rtol(default_runs, motor):
 
 
 def test_zeno_guard_raises(monkeypatch):
-    monkeypatch.setattr(reference, "MAX_EVENTS", 3)
+    monkeypatch.setattr(chain, "MAX_EVENTS", 3)
     with pytest.raises(ReferenceSolverError, match="Zeno"):
         run_reference(cfg(motor="rotary"))
