@@ -40,7 +40,7 @@ def ram_table() -> None:
     print("| case | Δv_shell | Δv_rammer | Δp | Δt_ram | Δv_end | t_ram [s] | v_end [m/s] |")
     print("|---|---|---|---|---|---|---|---|")
     for name, over in CASES.items():
-        cfg = load_config(overrides=over)
+        cfg = load_config(overrides={"control.mode": "ram", **over})   # the paper's ram
         a, b = run_trial(cfg), run_trial(cfg, engine="reference")
         e = engine_errors(a, b)
         flag = "" if within_bounds(e) else " **over**"

@@ -153,20 +153,23 @@ def write_files(out: str | Path, files: dict[str, str | bytes]) -> Path:
 
 
 def timeseries_csv(series: dict[str, np.ndarray], every: int = 1) -> str:
-    """CSV text of the series, every ``every``-th row and always the last one."""
+    """CSV text of the series, every ``every``-th row and always the last one.
+
+    Numbers as ``%.9g``; a string column (``distributor``) as its words.
+    """
     names = list(series)
     n = len(series["t"])
     rows = np.arange(0, n, every)
     if n and rows[-1] != n - 1:
         rows = np.append(rows, n - 1)
-    cells = []
+    cols = []
     for name in names:
         col = np.asarray(series[name])[rows]
-        # a word column (CYCLE.md: ``distributor``) is written as it is
-        cells.append([str(v) for v in col] if col.dtype.kind in "OUS"
-                     else [f"{v:.9g}" for v in col.astype(float)])
-    lines = [",".join(names)]
-    lines.extend(",".join(row) for row in zip(*cells, strict=True))
+        cols.append(col.tolist() if col.dtype.kind in "USO" else
+                    [f"{v:.9g}" for v in col.astype(float)])
+    header = ",".join(names)
+    lines = [header]
+    lines.extend(",".join(row) for row in zip(*cols, strict=True))
     return "\n".join(lines) + "\n"
 
 

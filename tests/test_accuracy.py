@@ -3,6 +3,9 @@
 Bounds (issues 2 and 3), over the whole ram: max |Δv_shell| ≤ 1 % and max
 |Δv_rammer| ≤ 2 % of the peak shell velocity, max |Δp| ≤ 2 % of the peak
 pressure, t_ram within 2 ms, v_shell_end within 1 %.
+
+These compare the paper's ram (``control.mode = "ram"``, MODEL.md §1), which
+the accuracy tables of issues 2 and 3 are about.
 """
 
 import numpy as np
@@ -11,12 +14,14 @@ import pytest
 from rammer_mj import load_config, run_trial
 from rammer_mj.validation import BOUNDS, CASES, engine_errors
 
+RAM = {"control.mode": "ram"}
+
 
 @pytest.fixture(scope="module")
 def pairs():
     out = {}
     for name, over in CASES.items():
-        cfg = load_config(overrides=over)
+        cfg = load_config(overrides={**RAM, **over})
         out[name] = (run_trial(cfg), run_trial(cfg, engine="reference"))
     return out
 
@@ -59,21 +64,20 @@ def test_the_cases_cover_the_hard_modes(pairs):
 
 @pytest.mark.parametrize("motor", ["linear", "rotary"])
 def test_halving_the_step_changes_the_result_less_than_the_error_bound(motor):
-    base = load_config(overrides={"motor": motor})
+    base = load_config(overrides={**RAM, "motor": motor})
     half = base.replace({"solver.timestep": base["solver.timestep"] / 2})
     a, b = run_trial(base), run_trial(half)
     assert abs(a.summary["v_shell_end"] / b.summary["v_shell_end"] - 1) < 0.01
     assert abs(a.summary["t_ram"] - b.summary["t_ram"]) < 2e-3
 
 
-NOT_RAMMED = {  # ram mode: the paper's scope, where these are the reasons a ram fails
-    "fell-back": ({"control.mode": "ram", "motor": "rotary", "mechanics.elevation_deg": 75.0,
+NOT_RAMMED = {
+    "fell-back": ({"motor": "rotary", "mechanics.elevation_deg": 75.0,
                    "source.pressure_mean": 1.5e6, "source.pressure_amplitude": 1.5e6,
                    "source.pulsation_frequency": 1.0}, "fell back"),
-    "stroke-stop-75deg": ({"control.mode": "ram", "mechanics.linkage_stiffness": 200.0,
+    "stroke-stop-75deg": ({"mechanics.linkage_stiffness": 200.0,
                            "mechanics.elevation_deg": 75.0}, "stroke stop"),
-    "stroke-stop-rough": ({"control.mode": "ram", "mechanics.linkage_stiffness": 300.0,
-                           "mechanics.elevation_deg": 60.0,
+    "stroke-stop-rough": ({"mechanics.linkage_stiffness": 300.0, "mechanics.elevation_deg": 60.0,
                            "mechanics.tray_friction": 0.5}, "stroke stop"),
 }
 
@@ -81,7 +85,7 @@ NOT_RAMMED = {  # ram mode: the paper's scope, where these are the reasons a ram
 @pytest.mark.parametrize("name", list(NOT_RAMMED))
 def test_both_engines_agree_why_a_ram_fails(name):
     over, reason = NOT_RAMMED[name]
-    cfg = load_config(overrides=over)
+    cfg = load_config(overrides={**RAM, **over})
     a, b = run_trial(cfg), run_trial(cfg, engine="reference")
     assert not a.rammed and not b.rammed
     assert a.summary["reason"] == b.summary["reason"] == reason

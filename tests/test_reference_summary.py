@@ -74,7 +74,7 @@ def warning_kinds(warnings: list[str]) -> list[str]:
     kinds = []
     for w in warnings:
         for key in ("linkage compressed", "front stop", "peak shell velocity",
-                    "did not complete"):
+                    "within solver.duration"):
             if key in w:
                 kinds.append(key)
                 break

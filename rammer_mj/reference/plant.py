@@ -245,18 +245,19 @@ class Plant:
         return top if m.shell == "fwd" else -hold
 
     def band_force(self, y, m):
-        """F_b for the series: the sliding law, or at rest the part the tray cannot take.
+        """F_b for the series: the sliding law, or at rest the force that holds the shell.
 
         At rest in the cone the split of the holding force between the tray's
-        friction and the band is statically indeterminate; this engine lets the
-        tray friction take what it can (|F| ≤ f m_s g cos j) and the band the rest.
+        friction and the band is statically indeterminate (both are set-valued);
+        this engine gives the band all of it, within its set [−F_hold, k_e s_p],
+        and the tray none, as the MuJoCo engine reads its band force back.
         """
         if m.band == "none":
             return 0.0 * y[XS]
         if m.shell != "stuck":
             return self.band_moving(y, m)
-        net = self.shell_load(y, m.link)
-        return net - np.clip(net, -self.F_mu, self.F_mu)
+        hold, top = self.band_limits(m)
+        return np.clip(self.shell_load(y, m.link), -hold, top)
 
     def rhs(self, t: float, y, m) -> list[float]:
         """dy/dt in the fixed modes ``m``: smooth, no sign(), no max()."""

@@ -185,8 +185,9 @@ def _cycle_keys(run, D: _Dense, rammed: bool, cycle: bool) -> dict:
     keys["reverse_cause"] = st.reverse_cause
     keys["f_held"] = st.f_held
     keys["f_band_max"] = max(0.0, D.peak("force_band"))
+    x_top = max(D.peak("x_shell"), float(y[XS]))
     if rammed:
-        s_max = max(0.0, D.peak("x_shell") - P.L_ram)
+        s_max = max(0.0, x_top - P.L_ram)
         keys["s_max"] = s_max
         keys["f_retention"] = f_ret = P.eta * P.k_e * s_max
         if P.j > 0.0:
@@ -194,13 +195,19 @@ def _cycle_keys(run, D: _Dense, rammed: bool, cycle: bool) -> dict:
         if s_end > 0.0:
             keys["outcome"] = "seated"
             keys["outcome_detail"] = (f"seated {s_end * 1e3:.1f} mm deep, held by "
-                                      f"{f_ret / 1e3:.1f} kN")
+                                      f"{f_ret / 1e3:.2f} kN")
         else:
             keys["outcome"] = "fell back"
-            keys["outcome_detail"] = f"fell back out of the cone at {st.t_out:.2f} s"
+            keys["outcome_detail"] = (f"fell back out of the cone at {st.t_out:.2f} s"
+                                      if st.t_out is not None and s_max > 0.0 else
+                                      "fell back from the end position before it entered "
+                                      "the cone")
     else:
         keys["outcome"] = "not rammed"
-        keys["outcome_detail"] = (f"stopped {-s_end * 1e3:.0f} mm short of the end position")
+        detail = f"stopped {(P.L_ram - x_top) * 1e3:.0f} mm short of the end position"
+        if D.peak("x_rammer") >= P.h - FRONT_STOP_MARGIN:
+            detail += "; the rammer reached its front stop"
+        keys["outcome_detail"] = detail
     if run.end_reason == "cycle complete":
         keys["cycle_time"] = st.t_rest
     return keys
@@ -218,13 +225,28 @@ def _warnings(run, s: dict, c_max: float, x_r_max: float, cycle: bool) -> list[s
         out.append("the rammer reached its front stop before the shell reached the end position")
     hi = table1_band(cfg["ammunition.kind"]).outer[1]
     v_end = s["v_shell_end"]
-    if s["v_shell_max"] > hi and not (v_end is not None and v_end > hi):
+    if s["rammed"] and v_end is not None and v_end <= hi < s["v_shell_max"]:
         out.append(f"peak shell velocity {s['v_shell_max']:.2f} m/s before the end position is "
                    f"above Table 1's {hi:g} m/s")
-    if cycle and s["reason"] == "duration exceeded":
-        x_s = float(run.y_end[XS])
-        where = (f"{(x_s - P.L_ram) * 1e3:.1f} mm into the cone" if x_s > P.L_ram
-                 else f"{(P.L_ram - x_s) * 1e3:.0f} mm short of the end position")
-        out.append(f"the cycle did not complete within solver.duration = "
-                   f"{cfg['solver.duration']:g} s (the shell is {where}); raise solver.duration")
+    if s["reason"] == "duration exceeded":
+        out.append(_duration_warning(run, s, cycle))
     return out
+
+
+def _duration_warning(run, s: dict, cycle: bool) -> str:
+    """Where the bodies got to, and what to change (issue 8; CYCLE.md "Outcome")."""
+    P, cfg = run.P, run.cfg
+    t_max = cfg["solver.duration"]
+    x_s, x_r = float(run.y_end[XS]), float(P.ratio * run.y_end[Q])
+    if not cycle or not s["rammed"]:
+        what = "the cycle did not complete" if cycle else "the ram did not reach the end position"
+        x_top = max(run.st.xs_max, x_s)
+        return (f"{what} within solver.duration = {t_max:g} s: the shell got to "
+                f"{x_top * 1e3:.0f} mm of {P.L_ram * 1e3:.0f} mm (now at {max(x_s, 0.0) * 1e3:.0f} "
+                "mm); raise solver.duration")
+    depth = x_s - P.L_ram
+    where = (f"{depth * 1e3:.1f} mm into the cone" if depth > 0.0
+             else f"{-depth * 1e3:.0f} mm behind the end position")
+    return (f"the cycle did not complete within solver.duration = {t_max:g} s (shell {where}, "
+            f"rammer at {x_r * 1e3:.0f} mm, distributor {run.m_end.valve.word}); the outcome is "
+            "judged on that state; raise solver.duration")
