@@ -26,7 +26,7 @@ from ..config import Config
 from .modes import HOME_LINEAR, STALL_PROGRESS, STALL_WINDOW, Modes, events
 from .plant import P1, P2, QD, VS, XS, Plant, Q
 from .switching import ReferenceSolverError, switch
-from .valve import Valve
+from .valve import Valve, extend_full
 
 __all__ = ["Run", "Segment", "MAX_EVENTS"]
 
@@ -146,7 +146,7 @@ class Run:
         the distributor opens at t = 0."""
         P = self.P
         y = np.zeros(6)
-        full = (P.g1, P.g2, 0.0, 0.0)
+        full = extend_full(P.g1, P.g2)
         if P.rotary and P.t_open > 0.0:
             valve = Valve.ramp_to("opening", 0.0, (P.g1_start, P.g2_start, 0.0, 0.0), full,
                                   P.t_open)

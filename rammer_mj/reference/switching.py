@@ -15,7 +15,7 @@ from dataclasses import replace
 
 from .modes import LINK_BAND, REST_SPEED_CYCLE, REST_TIME_CYCLE, Modes
 from .plant import P1, P2, QD, VS, XS, Q
-from .valve import EXT1, EXT2, Valve, retract_full
+from .valve import EXT1, EXT2, Valve, extend_full, retract_full
 
 __all__ = ["switch", "ReferenceSolverError", "FALL_ARM"]
 
@@ -318,7 +318,7 @@ def _switch_valve(run, t, y, m, fired):
     P, v = run.P, m.valve
     if v.ramp and ("valve_ramp_end" in fired or t >= v.t_end):
         if v.name == "opening":
-            new = Valve.steady("extend", (P.g1, P.g2, 0.0, 0.0), t)
+            new = Valve.steady("extend", extend_full(P.g1, P.g2), t)
             run.note(t, "distributor fully open")
         elif v.name == "switching":
             new = Valve.steady("retract", retract_full(P.g1, P.g2), t)

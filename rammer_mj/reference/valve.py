@@ -22,7 +22,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["EXT1", "EXT2", "RET1", "RET2", "Valve", "WORDS"]
+__all__ = ["EXT1", "EXT2", "RET1", "RET2", "Valve", "WORDS", "extend_full", "retract_full"]
 
 EXT1, EXT2, RET1, RET2 = range(4)
 
@@ -77,8 +77,10 @@ class Valve:
 
 
 def extend_full(g1: float, g2: float) -> tuple[float, float, float, float]:
+    """Extend, fully open: the extend paths at g1 = 1/√R1, g2 = 1/√R2, the retract ones shut."""
     return (g1, g2, 0.0, 0.0)
 
 
 def retract_full(g1: float, g2: float) -> tuple[float, float, float, float]:
+    """Retract, fully open: RET1 through R1 and RET2 through R2, the extend paths shut."""
     return (0.0, 0.0, g1, g2)
