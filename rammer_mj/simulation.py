@@ -153,6 +153,7 @@ class Simulation:
         n_stall = stall_steps
         n = 0
         q = qpos.tolist()
+        q_prev = q
         v = qvel.tolist()
         next_report = _CHUNK
         ended = False
@@ -182,14 +183,21 @@ class Simulation:
             t = n * dt
             add_q(q)
             add_v(v)
+            if reversed_ and rotary and ctl.t_neutral is None and q[ir] <= x_home:
+                # §7c neutral from the moment the returning rammer crossed x_home inside
+                # the last step (its ramp is linear in time, so a start in the past is
+                # exact from now on)
+                x_was = q_prev[ir]
+                t_home = t - dt + dt * (x_was - x_home) / (x_was - q[ir]) if x_was > x_home \
+                    else t
+                circuit.neutral(t_home, cfg["rotary.opening_time"])
+                ctl.t_neutral = t_home
+                n_home = int(math.ceil((t_home + cfg["rotary.opening_time"]) / dt - 1e-9))
+                advance = circuit.advance
+                settled = False
             if pending is not None:
-                if pending == "neutral":
-                    circuit.neutral(t, cfg["rotary.opening_time"])
-                    ctl.t_neutral = t
-                    n_home = n + int(math.ceil(cfg["rotary.opening_time"] / dt - 1e-9))
-                else:
-                    circuit.reverse(t, cfg["control.switch_time"])
-                    ctl.t_reverse, ctl.cause, reversed_ = t, pending, True
+                circuit.reverse(t, cfg["control.switch_time"])
+                ctl.t_reverse, ctl.cause, reversed_ = t, pending, True
                 advance = circuit.advance
                 pending = None
                 settled = False
@@ -206,8 +214,6 @@ class Simulation:
                 if not reversed_:
                     pending = ctl.decide(t, q[ir], hyd[1])
                     armed = ctl.armed
-                elif rotary and ctl.t_neutral is None and q[ir] <= x_home:
-                    pending = "neutral"
                 if in_cone:
                     # MODEL.md §7a: the band's set [−F_hold, k_e s_p] as bias + frictionloss,
                     # with the plastic set at mid-step (seating.step_set); rewritten only
@@ -267,9 +273,14 @@ class Simulation:
                     frictionloss[iv_s] = f_tray
                     sp_applied = -1.0
                 if reversed_:
-                    # "cycle complete": home, and both bodies at rest for REST_TIME_CYCLE
-                    if xr <= x_back and n >= n_home and abs(v[iv_r]) < REST_SPEED_CYCLE \
-                            and abs(v[iv_s]) < REST_SPEED_CYCLE:
+                    # "cycle complete": home, and both bodies at rest for REST_TIME_CYCLE.
+                    # MuJoCo's stops are soft: a body pressed into its back stop (rammer)
+                    # or retainer (shell) recovers its ~0.1 mm of penetration over ~20 ms,
+                    # which is the constraint's, not a motion; the stop holds it, so it
+                    # is at rest there, as at the reference's exact inelastic stop.
+                    if xr <= x_back and n >= n_home \
+                            and (abs(v[iv_r]) < REST_SPEED_CYCLE or xr <= 0.0) \
+                            and (abs(v[iv_s]) < REST_SPEED_CYCLE or xs <= 0.0):
                         if n_rest is None:
                             n_rest = n
                         elif n - n_rest >= rest_steps:

@@ -183,7 +183,13 @@ def test_default_cycle_seats_reverses_on_pressure_and_returns(cycles, motor, j):
     end = t >= s["cycle_time"]
     home = 1e-3 if motor == "linear" else cfg["control.home_position"]
     assert np.all(r["x_rammer"][end] <= home)
-    assert np.all(np.abs(r["v_rammer"][end]) < 1e-3) and np.all(np.abs(r["v_shell"][end]) < 1e-3)
+    # at rest, or pressed into its back stop (MuJoCo's soft stop gives back its 0.1 mm of
+    # penetration over ~20 ms, which is no motion of the rammer)
+    on_stop = r["x_rammer"][end] <= 0.0
+    assert np.all((np.abs(r["v_rammer"][end]) < 1e-3) | on_stop)
+    assert np.all(np.abs(r["v_shell"][end]) < 1e-3)
+    if motor == "linear":   # the rammer stopped on its stop at 0.6 m/s: it is there at once
+        assert on_stop[0] and np.all(on_stop)
     assert s["t_end"] == pytest.approx(s["cycle_time"] + 0.1, abs=2 * dt)
     # peaks over the cycle cover the ram's
     assert s["p1_max_cycle"] >= s["p1_max"] and s["p2_max_cycle"] >= s["p2_max"]
@@ -240,7 +246,8 @@ def test_rotary_neutral_brakes_the_motor_before_its_back_stop(cycles, j):
     words = r["distributor"]
     k_n = int(np.nonzero(words == "neutral")[0][0])
     x_home = cfg["control.home_position"]
-    assert r["x_rammer"][k_n - 1] <= x_home < r["x_rammer"][k_n - 2]   # decided at home
+    # neutral from the crossing of the home position, inside the step before sample k_n
+    assert r["x_rammer"][k_n] <= x_home < r["x_rammer"][k_n - 1]
     assert r["v_rammer"][k_n] < -1.5                                   # came in fast
     after = slice(k_n, None)
     touch = np.nonzero(r["x_rammer"][after] <= 1e-4)[0]
