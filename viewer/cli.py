@@ -10,6 +10,7 @@ import argparse
 import errno
 import ipaddress
 import logging
+import os
 import signal
 import socket
 import sys
@@ -87,8 +88,11 @@ def cmd_view(args: argparse.Namespace) -> int:
     from rammer_mj import check_timestep
     from rammer_mj.cli import config_from_args
 
+    from .fields import check_viewer_limits
+
     cfg = config_from_args(args)
     check_timestep(cfg)            # refuse before anything is served, as `trial` does
+    check_viewer_limits(cfg)       # and what the viewer will not run in seconds
     host = args.host
     port = free_port(host, args.port)
 
@@ -100,6 +104,7 @@ def cmd_view(args: argparse.Namespace) -> int:
 
     app = ViewerApp(cfg, host=host, port=port)
     old_term = None
+    stopped = True
 
     def _terminate(signum, frame):  # SIGTERM: the same clean stop as Ctrl-C
         raise KeyboardInterrupt
@@ -127,8 +132,14 @@ def cmd_view(args: argparse.Namespace) -> int:
         if old_term is not None:
             signal.signal(signal.SIGTERM, old_term)
         try:
-            app.close()
+            stopped = app.close()
         except KeyboardInterrupt:  # a second Ctrl-C while stopping: stop harder
-            app.server.stop()
+            stopped = False
+    if not stopped:
+        # A ram that would not stop: leave now, before the interpreter's teardown
+        # frees what MuJoCo is still using in that thread.
+        print("rammer-mj view: stopped (a ram was still running)", file=sys.stderr, flush=True)
+        sys.stdout.flush()
+        os._exit(0)
     print("rammer-mj view: stopped", file=sys.stderr, flush=True)
     return 0

@@ -1,46 +1,56 @@
-"""Data for the two uPlot charts: velocities and chamber pressures over time.
+"""Data for the uPlot charts: velocities, chamber pressures and forces over time.
+
+Names, units and colours come from :mod:`rammer_mj.signals`, the table
+``ram.png`` uses too, so a curve looks the same in the viewer and in the plot
+file.  A chart shows the signals of its kind that the runs recorded (the band
+force appears once a trial records it).
 
 uPlot (aligned mode) draws every series over one x array.  The charts hold the
 current run and the one before it on a common time grid; a series is NaN
 where its run has no data (after its end), which uPlot leaves undrawn because
-both y scales are fixed ranges computed here (with an auto range NaN would
+the y scales are fixed ranges computed here (with an auto range NaN would
 spoil uPlot's min/max).  The markers are vertical segments: two extra x
 values at the marked time, where the marker series goes from the bottom of
 the range to the top and is NaN everywhere else.
 
-People's units on screen: m/s and MPa; time in seconds (the x scale has
-``time=False``, otherwise uPlot reads the numbers as dates).
+People's units on screen; time in seconds (the x scale has ``time=False``,
+otherwise uPlot reads the numbers as dates).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["KINDS", "RunCurves", "PlotSet", "empty_data", "series_config", "scales_config"]
+from rammer_mj.signals import SIGNALS
+
+__all__ = ["KINDS", "MARKERS", "RunCurves", "PlotSet", "empty_data", "series_config",
+           "scales_config"]
 
 N_GRID = 1000   # points of the common time grid
 
-# kind -> (title, unit, ((column, label, colour), ...))
+# kind -> (title, columns always drawn, columns drawn when a run has them)
 KINDS = {
-    "velocity": ("Velocity (m/s)", "m/s", (("v_shell", "shell", "#1c7ed6"),
-                                          ("v_rammer", "rammer", "#e8590c"))),
-    "pressure": ("Pressure (MPa)", "MPa", (("p1", "p1", "#2f9e44"),
-                                          ("p2", "p2", "#9c36b5"))),
+    "velocity": ("Velocity (m/s)", ("v_shell", "v_rammer"), ()),
+    "pressure": ("Pressure (MPa)", ("p1", "p2"), ("p_s",)),
+    "force": ("Force (kN)", ("force_link",), ("force_band",)),
 }
-# What p1 and p2 are, by drive train (MODEL.md §3a, §3b).
-PRESSURE_NAMES = {"linear": ("p1 cap side", "p2 rod side"),
-                  "rotary": ("p1 inlet", "p2 outlet")}
+# summary key -> (legend label, colour): vertical markers at moments of the trial
+MARKERS = {"t_ram": ("end position", "#343a40"), "t_reverse": ("reversal", "#868e96")}
+_FLOOR = {"velocity": 0.5, "pressure": 1.0, "force": 0.5}   # smallest top of the y range
 _PREV_ALPHA = 0.45
 _NOW_COLOUR = "#e03131"
-_END_COLOUR = "#343a40"
 
 
 def _rgba(hex_colour: str, alpha: float) -> str:
     h = hex_colour.lstrip("#")
     r, g, b = (int(h[i:i + 2], 16) for i in (0, 2, 4))
     return f"rgba({r},{g},{b},{alpha})"
+
+
+def _all_columns() -> tuple[str, ...]:
+    return tuple(c for _t, req, opt in KINDS.values() for c in (*req, *opt))
 
 
 @dataclass
@@ -53,30 +63,36 @@ class RunCurves:
     t_end: float
     t_ram: float | None
     motor: str | None = None
+    marks: dict[str, float] = field(default_factory=dict)   # MARKERS key -> time
 
     @classmethod
     def from_result(cls, result, label: str) -> RunCurves:
         s = result.series
         summary = result.summary
         t = np.asarray(s["t"], dtype=float)
-        cols = {
-            "v_shell": np.asarray(s["v_shell"], dtype=float),
-            "v_rammer": np.asarray(s["v_rammer"], dtype=float),
-            "p1": np.asarray(s["p1"], dtype=float) / 1e6,
-            "p2": np.asarray(s["p2"], dtype=float) / 1e6,
-        }
+        cols = {c: np.asarray(s[c], dtype=float) * SIGNALS[c].scale
+                for c in _all_columns() if c in s}
         t_ram = summary.get("t_ram") if summary.get("rammed") else None
-        t_end = float(t_ram if t_ram is not None else summary.get("t_end", t[-1]))
-        if t_ram is not None and t_ram > t[-1]:
-            # The end position is reached inside the last step: close the curves there.
-            end = {"v_shell": summary["v_shell_end"], "v_rammer": summary["v_rammer_end"]}
-            t = np.append(t, t_ram)
-            cols = {k: np.append(v, end.get(k, v[-1])) for k, v in cols.items()}
+        t_end = summary.get("t_end")
+        t_end = float(t_end if t_end is not None else (t_ram if t_ram is not None else t[-1]))
+        t_end = max(t_end, t_ram or 0.0)
+        if t_end > t[-1]:
+            # The trial ends inside its last step: close the curves there.
+            end = {"v_shell": summary.get("v_shell_end"), "v_rammer": summary.get("v_rammer_end")}
+            t = np.append(t, t_end)
+            cols = {k: np.append(v, v[-1] if end.get(k) is None else end[k])
+                    for k, v in cols.items()}
+        marks = {k: float(summary[k]) for k in MARKERS
+                 if isinstance(summary.get(k), (int, float)) and not isinstance(summary[k], bool)}
+        if t_ram is None:
+            marks.pop("t_ram", None)
         return cls(label, t, cols, t_end, None if t_ram is None else float(t_ram),
-                   summary.get("motor"))
+                   summary.get("motor"), marks)
 
     def at(self, column: str, x: np.ndarray) -> np.ndarray:
-        """The column at times ``x`` (NaN outside the run)."""
+        """The column at times ``x`` (NaN outside the run, or if it was not recorded)."""
+        if column not in self.columns:
+            return np.full(np.shape(x), np.nan)
         y = np.interp(x, self.t, self.columns[column], left=np.nan, right=np.nan)
         return np.where(x > self.t_end + 1e-12, np.nan, y)
 
@@ -90,25 +106,33 @@ def _nice_range(values: list[np.ndarray], floor_hi: float) -> tuple[float, float
     return lo - pad, hi + pad
 
 
-def series_config(kind: str, motor: str | None = None) -> tuple[dict, ...]:
-    """uPlot series: x, two current curves, the same two for the previous run, markers.
+def columns_of(kind: str, runs: list[RunCurves]) -> tuple[str, ...]:
+    """The kind's columns the runs have (the required ones always)."""
+    _title, req, opt = KINDS[kind]
+    return (*req, *(c for c in opt if any(c in r.columns for r in runs)))
 
-    The legend stays short (the runs' names are in the chart's title); ``motor``
-    names the pressures (cap/rod side, or inlet/outlet).
+
+def series_config(kind: str, columns: tuple[str, ...] | None = None,
+                  marks: tuple[str, ...] = ("t_ram",)) -> tuple[dict, ...]:
+    """uPlot series: x, the current curves, the same for the previous run, markers.
+
+    Labels and colours are the signals' own (rammer_mj.signals).
     """
-    _title, _unit, cols = KINDS[kind]
-    labels = [label for _c, label, _k in cols]
-    if kind == "pressure" and motor in PRESSURE_NAMES:
-        labels = list(PRESSURE_NAMES[motor])
+    cols = columns if columns is not None else KINDS[kind][1]
     out: list[dict] = [{"label": "t (s)"}]
-    for (_col, _l, colour), label in zip(cols, labels, strict=True):
-        out.append({"label": label, "stroke": colour, "width": 2, "points": {"show": False}})
-    for (_col, _l, colour), label in zip(cols, labels, strict=True):
-        out.append({"label": f"{label}, prev.", "stroke": _rgba(colour, _PREV_ALPHA),
+    for c in cols:
+        sig = SIGNALS[c]
+        out.append({"label": sig.label, "stroke": sig.colour, "width": 2,
+                    "points": {"show": False}})
+    for c in cols:
+        sig = SIGNALS[c]
+        out.append({"label": f"{sig.label}, prev.", "stroke": _rgba(sig.colour, _PREV_ALPHA),
                     "width": 1.5, "dash": (6, 4), "points": {"show": False}})
     out.append({"label": "now", "stroke": _NOW_COLOUR, "width": 1.5, "points": {"show": False}})
-    out.append({"label": "end", "stroke": _END_COLOUR, "width": 1, "dash": (3, 3),
-                "points": {"show": False}})
+    for m in marks:
+        label, colour = MARKERS[m]
+        out.append({"label": label, "stroke": colour, "width": 1, "dash": (3, 3),
+                    "points": {"show": False}})
     return tuple(out)
 
 
@@ -118,9 +142,9 @@ def scales_config(x_max: float, y_range: tuple[float, float]) -> dict:
 
 
 def empty_data(kind: str) -> tuple[np.ndarray, ...]:
-    """A chart with nothing on it yet (all series NaN)."""
+    """A chart with nothing on it yet (all series NaN), shaped as series_config(kind)."""
     x = np.array([0.0, 1.0])
-    n = 2 * len(KINDS[kind][2]) + 2
+    n = len(series_config(kind)) - 1
     return (x, *[np.full(2, np.nan) for _ in range(n)])
 
 
@@ -134,13 +158,15 @@ class PlotSet:
         runs = [r for r in (current, previous) if r is not None]
         self.x_max = max(r.t_end for r in runs)
         self.grid = np.linspace(0.0, self.x_max, n_grid)
+        self.columns = {kind: columns_of(kind, runs) for kind in KINDS}
+        self.marks = tuple(m for m in MARKERS if m in current.marks)
         self.ranges: dict[str, tuple[float, float]] = {}
-        for kind, (_t, _u, cols) in KINDS.items():
-            vals = [r.columns[c] for r in runs for c, _l, _k in cols]
-            self.ranges[kind] = _nice_range(vals, 0.5 if kind == "velocity" else 1.0)
+        for kind, cols in self.columns.items():
+            vals = [r.columns[c] for r in runs for c in cols if c in r.columns]
+            self.ranges[kind] = _nice_range(vals, _FLOOR[kind])
 
     def series(self, kind: str) -> tuple[dict, ...]:
-        return series_config(kind, self.current.motor)
+        return series_config(kind, self.columns[kind], self.marks)
 
     def title(self, kind: str) -> str:
         """The chart's title: the quantity, and which run is solid and which dashed."""
@@ -153,12 +179,12 @@ class PlotSet:
         return scales_config(self.x_max, self.ranges[kind])
 
     def data(self, kind: str, t_now: float) -> tuple[np.ndarray, ...]:
-        """(x, current curves, previous curves, now marker, end marker) at playback time t_now."""
-        _t, _u, cols = KINDS[kind]
+        """(x, current curves, previous curves, now marker, event markers) at time t_now."""
+        cols = self.columns[kind]
         lo, hi = self.ranges[kind]
         t_now = float(min(max(t_now, 0.0), self.x_max))
-        t_mark = self.current.t_ram
-        extra = [t_now, t_now] + ([t_mark, t_mark] if t_mark is not None else [])
+        marks = [self.current.marks[m] for m in self.marks]
+        extra = [t_now, t_now] + [t for t in marks for _ in (0, 1)]
         x_all = np.concatenate([self.grid, np.asarray(extra, dtype=float)])
         order = np.argsort(x_all, kind="stable")
         x = x_all[order]
@@ -167,12 +193,10 @@ class PlotSet:
         n = self.grid.size
         out = [x]
         for run in (self.current, self.previous):
-            for col, _l, _k in cols:
+            for col in cols:
                 out.append(run.at(col, x) if run is not None else np.full(x.size, np.nan))
-        now = np.full(x.size, np.nan)
-        now[where[n]], now[where[n + 1]] = lo, hi
-        end = np.full(x.size, np.nan)
-        if t_mark is not None:
-            end[where[n + 2]], end[where[n + 3]] = lo, hi
-        out += [now, end]
+        for i in range(1 + len(marks)):                # "now", then the event markers
+            seg = np.full(x.size, np.nan)
+            seg[where[n + 2 * i]], seg[where[n + 2 * i + 1]] = lo, hi
+            out.append(seg)
         return tuple(out)

@@ -27,8 +27,6 @@ __all__ = [
     "DeviceScene",
     "GeomInfo",
     "body_name",
-    "camera_framing",
-    "device_bounds",
     "geom_info",
     "moving_bodies",
     "visible_geoms",
@@ -172,75 +170,6 @@ def _hfield_arrays(model: mujoco.MjModel, hid: int):
 # ---------------------------------------------------------------- the scene
 
 
-def device_bounds(model: mujoco.MjModel, data: mujoco.MjData | None = None):
-    """Axis-aligned box (lo, hi) around the visible geoms, planes left out."""
-    if data is None:
-        data = mujoco.MjData(model)
-        mujoco.mj_kinematics(model, data)
-    lo = np.full(3, np.inf)
-    hi = np.full(3, -np.inf)
-    for g in visible_geoms(model):
-        if int(model.geom_type[g]) == _T.mjGEOM_PLANE:
-            continue
-        c = data.geom_xpos[g]
-        r = float(model.geom_rbound[g]) or 0.05
-        # The geom's own box, rotated: tighter than its bounding sphere for long thin parts.
-        half = _half_extents(model, g)
-        mat = data.geom_xmat[g].reshape(3, 3)
-        ext = np.abs(mat) @ half if half is not None else np.full(3, r)
-        lo = np.minimum(lo, c - ext)
-        hi = np.maximum(hi, c + ext)
-    if not np.all(np.isfinite(lo)):
-        lo, hi = np.full(3, -1.0), np.full(3, 1.0)
-    return lo, hi
-
-
-def _half_extents(model: mujoco.MjModel, g: int):
-    t, s = int(model.geom_type[g]), model.geom_size[g]
-    if t == _T.mjGEOM_BOX or t == _T.mjGEOM_ELLIPSOID:
-        return np.array(s, dtype=float)
-    if t == _T.mjGEOM_CYLINDER:
-        return np.array([s[0], s[0], s[1]], dtype=float)
-    if t == _T.mjGEOM_CAPSULE:
-        return np.array([s[0], s[0], s[1] + s[0]], dtype=float)
-    if t == _T.mjGEOM_SPHERE:
-        return np.full(3, float(s[0]))
-    return None
-
-
-def camera_framing(model: mujoco.MjModel, *, fov_deg: float = 45.0, aspect: float = 1.15,
-                   azimuth_deg: float = -105.0, elevation_deg: float = 15.0,
-                   panel_fraction: float = 0.0):
-    """(position, look_at) of a camera that sees the whole device.
-
-    The view is from the side of the device (−y) and a little behind the
-    breech, looking down at ``elevation_deg``; the distance fits the device's
-    bounding box in the horizontal and vertical fields of view, leaving
-    ``panel_fraction`` of the width on the right for viser's control panel.
-    """
-    lo, hi = device_bounds(model)
-    center = 0.5 * (lo + hi)
-    az, el = np.radians(azimuth_deg), np.radians(elevation_deg)
-    back = np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
-    vfov = np.radians(fov_deg)
-    hfov = 2 * np.arctan(np.tan(vfov / 2) * aspect)
-    # The box's corners in the camera's frame: right, up, and depth toward the device.
-    right = np.cross(-back, [0.0, 0.0, 1.0])
-    right /= np.linalg.norm(right)
-    up = np.cross(right, -back)
-    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
-                        for z in (lo[2], hi[2])]) - center
-    half_w = float(np.max(np.abs(corners @ right)))
-    half_h = float(np.max(np.abs(corners @ up)))
-    depth = float(np.max(corners @ back))          # the corners nearest the camera
-    usable = 1.0 - panel_fraction
-    dist = depth + max(half_w / (np.tan(hfov / 2) * usable), half_h / np.tan(vfov / 2)) * 1.03
-    # Shift the view so the device sits in the middle of the part the panel leaves free.
-    shift = panel_fraction * dist * np.tan(hfov / 2) * right
-    look_at = center + shift
-    return look_at + dist * back, look_at
-
-
 class DeviceScene:
     """The viser nodes of one compiled model, and their pose updates.
 
@@ -348,6 +277,9 @@ class DeviceScene:
         For the rammer: the shell base's end position, x_s = L_ram, on the tray.
         ``None`` removes it.  The disc is not a geom of the model (an extra node).
         """
+        args = None if distance is None else (float(distance), body, joint)
+        if args is not None and args == self._marker_args and self._marker is not None:
+            return
         if self._marker is not None:
             try:
                 self._marker.remove()
@@ -417,6 +349,12 @@ class DeviceScene:
         """Pose the moving bodies for ``qpos`` (one frame of playback)."""
         self._set_qpos_data(qpos)
         self._push(self._moving)
+
+    def release(self) -> None:
+        """Drop the MuJoCo objects (data before model) once the server has stopped."""
+        self.data = None
+        self.model = None
+        self._moving = []
 
     # -- reading back (tests)
 

@@ -1,0 +1,132 @@
+"""Each tab's camera: framed to that tab's canvas at the start, following the device after.
+
+The canvas a tab has is what its window leaves between the docked panels, and
+only the tab knows it: it reports the size with every camera message.  So the
+framing is per tab (:func:`viewer.framing.frame` for that aspect), done when
+the tab connects, again when its canvas changes shape (a resized window, a
+panel collapsed) and when the device changes (another elevation or motor) —
+as long as the camera is still where the framing put it.  Once the user
+orbits or zooms, the camera is theirs; "Frame the device" hands it back to
+the framing.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from rammer_mj import Config
+
+from . import framing
+from .scene import visible_geoms
+
+__all__ = ["DEFAULT_ASPECT", "TabCameras", "device_points"]
+
+PANEL_WIDTH = 340          # px, each of the two docked panels
+DEFAULT_ASPECT = (1400 - 2 * PANEL_WIDTH) / 900   # the canvas a 1400×900 window leaves
+_GRACE = 1.0               # s after a framing in which the browser may still report the old pose
+
+
+def device_points(model: mujoco.MjModel, cfg: Config) -> np.ndarray:
+    """The device's corners at rest and with the shell at the end position."""
+    q_end = model.qpos0.copy()
+    try:
+        q_end[model.jnt_qposadr[model.joint("shell_slide").id]] = cfg["mechanics.ram_length"]
+        q_end[model.jnt_qposadr[model.joint("rammer_slide").id]] = (
+            cfg["mechanics.ram_length"] + cfg["mechanics.clearance"])
+    except KeyError:
+        q_end = model.qpos0
+    return framing.device_points(model, visible_geoms(model), [model.qpos0, q_end])
+
+
+@dataclass
+class _Framed:
+    position: np.ndarray
+    look_at: np.ndarray
+    aspect: float
+    when: float = field(default_factory=time.monotonic)
+
+
+class TabCameras:
+    """The framing of every tab of ``server`` on the device given by :meth:`set_device`."""
+
+    def __init__(self, server: Any, model: mujoco.MjModel, cfg: Config):
+        self.server = server
+        self.framings = 0
+        self._lock = threading.Lock()
+        self._framed: dict[int, _Framed] = {}
+        self.points = device_points(model, cfg)
+        self.default = framing.frame(self.points, DEFAULT_ASPECT)
+        cam = server.initial_camera           # what a tab shows before it reports its canvas
+        cam.fov = math.radians(framing.FOV_DEG)
+        cam.position, cam.look_at = self.default
+        cam.up = (0.0, 0.0, 1.0)
+        server.on_client_connect(self._on_connect)
+        server.on_client_disconnect(lambda c: self._framed.pop(c.client_id, None))
+
+    def following(self, client: Any) -> bool:
+        """Whether this tab's camera still follows the device (the user has not moved it)."""
+        return client.client_id in self._framed
+
+    def set_device(self, model: mujoco.MjModel, cfg: Config) -> None:
+        """The device changed: reframe the tabs that follow it."""
+        self.points = device_points(model, cfg)
+        self.default = framing.frame(self.points, DEFAULT_ASPECT)
+        clients = self.server.get_clients()
+        for cid in list(self._framed):
+            client = clients.get(cid)
+            if client is not None:
+                self.frame(client)
+
+    def frame(self, client: Any) -> tuple[np.ndarray, np.ndarray]:
+        """Point ``client``'s camera at the whole device in its canvas, and follow it."""
+        aspect = aspect_of(client)
+        pos, look = framing.frame(self.points, aspect)
+        with self._lock:
+            self._framed[client.client_id] = _Framed(pos, look, aspect)
+            self.framings += 1
+        with client.atomic():
+            client.camera.fov = math.radians(framing.FOV_DEG)
+            client.camera.up_direction = (0.0, 0.0, 1.0)
+            # In this order: viser moves look_at along with a new position.
+            client.camera.position = pos
+            client.camera.look_at = look
+        return pos, look
+
+    def _on_connect(self, client: Any) -> None:
+        self.frame(client)
+        client.camera.on_update(lambda _cam: self._on_camera(client))
+
+    def _on_camera(self, client: Any) -> None:
+        framed = self._framed.get(client.client_id)
+        if framed is None:
+            return
+        try:
+            pos = np.asarray(client.camera.position, float)
+            look = np.asarray(client.camera.look_at, float)
+        except (AssertionError, TypeError, ValueError):
+            return
+        tol = 1e-3 * max(float(np.linalg.norm(framed.look_at - framed.position)), 1.0)
+        moved = (not (np.all(np.isfinite(pos)) and np.all(np.isfinite(look)))
+                 or np.linalg.norm(pos - framed.position) > tol
+                 or np.linalg.norm(look - framed.look_at) > tol)
+        if moved and time.monotonic() - framed.when > _GRACE:
+            self._framed.pop(client.client_id, None)     # the user has the camera now
+            return
+        if abs(aspect_of(client) - framed.aspect) > 0.01 * framed.aspect:
+            self.frame(client)
+
+
+def aspect_of(client: Any) -> float:
+    """Width / height of the tab's canvas, as it last reported it."""
+    try:
+        w, h = int(client.camera.image_width), int(client.camera.image_height)
+    except (AssertionError, AttributeError, TypeError, ValueError):
+        return DEFAULT_ASPECT
+    return w / h if w > 0 and h > 0 else DEFAULT_ASPECT
