@@ -4,9 +4,11 @@ Needs ``pip install playwright`` and Debian's Chromium (``apt-get install chromi
 ``playwright install`` downloads nothing here).  Outside CI a missing browser skips
 these tests; in CI (``CI`` set) it fails them: CI must run them.
 
-Screenshots go to ``test-artifacts/`` (gitignored).  The tests run in file order
-on one server and one browser, like a user's session: open, ram, change the
-elevation and ram again, a bad input, a second tab.
+Screenshots go to ``test-artifacts/`` (gitignored), or to ``$RAMMER_SHOTS``.  The
+tests run in file order on one server and one browser, like a user's session:
+open (framed at two window sizes and two elevations), move the camera and frame
+it again, ram, change the elevation and ram again, bad and exact inputs, a
+second tab, a ram cancelled from another tab.
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-ARTIFACTS = ROOT / "test-artifacts"
+ARTIFACTS = Path(os.environ.get("RAMMER_SHOTS") or ROOT / "test-artifacts")
 CHROMIUM = os.environ.get("RAMMER_CHROMIUM", "/usr/bin/chromium")
 IN_CI = os.environ.get("CI", "").lower() not in ("", "0", "false", "no")
 CHROMIUM_ARGS = [
@@ -35,7 +37,8 @@ CHROMIUM_ARGS = [
     "--disable-background-networking", "--disable-component-update", "--disable-sync",
     "--no-first-run", "--disable-default-apps", "--mute-audio",
 ]
-VIEWPORT = {"width": 1440, "height": 900}
+VIEWPORT = {"width": 1400, "height": 900}
+SMALL = {"width": 1024, "height": 700}
 SLOW = 90_000   # ms: software WebGL on a busy machine draws a moving scene at a few fps
 
 
@@ -115,8 +118,8 @@ def problems():
     return []
 
 
-def _open(browser, server, problems):
-    page = browser.new_page(viewport=VIEWPORT)
+def _open(browser, server, problems, viewport=VIEWPORT):
+    page = browser.new_page(viewport=viewport)
     page.on("console", lambda m: problems.append(f"console {m.type}: {m.text}")
             if m.type == "error" else None)
     page.on("pageerror", lambda e: problems.append(f"page error: {e}"))
@@ -138,6 +141,88 @@ def page(browser, server, problems):
     p = _open(browser, server, problems)
     yield p
     p.close()
+
+
+@pytest.fixture(scope="module")
+def small_page(browser, server, problems):
+    p = _open(browser, server, problems, SMALL)
+    yield p
+    p.close()
+
+
+def _box(page, label: str):
+    """The text box labelled ``label`` (viser's text input has no id for its label)."""
+    return page.locator(f'xpath=//label[normalize-space(string(.))="{label}"]'
+                        "/../../following-sibling::div//input")
+
+
+def _type(page, label: str, text: str) -> None:
+    box = _box(page, label)
+    if not box.is_visible():                       # the Advanced folder starts closed
+        page.get_by_text("Advanced", exact=True).click(timeout=SLOW)
+    box.fill(text)
+    box.press("Tab")
+
+
+def _status(page) -> tuple[str, str]:
+    s = page.locator("#rammer-status")
+    return s.get_attribute("data-kind"), s.inner_text()
+
+
+# The device's geoms as the browser draws them (every mesh under /rammer/<body>/<geom>
+# but the floor and the end-position disc), projected by the browser's own camera.
+_DEVICE_ON_CANVAS = """() => {
+  const m = window.__viserMutable; const cam = m.camera;
+  const r = m.canvas.getBoundingClientRect(); cam.updateMatrixWorld();
+  const V = cam.position.constructor;
+  let lo = [Infinity, Infinity], hi = [-Infinity, -Infinity], n = 0;
+  for (const [name, obj] of Object.entries(m.nodeRefFromName)) {
+    const parts = name.split('/');
+    if (parts.length !== 4 || parts[1] !== 'rammer' || !obj) continue;
+    if (parts[3] === 'floor' || parts[3] === 'end_position') continue;
+    obj.updateWorldMatrix(true, true);
+    obj.traverse(o => {
+      if (!o.isMesh || !o.geometry) return;
+      o.geometry.computeBoundingBox(); const b = o.geometry.boundingBox;
+      for (const x of [b.min.x, b.max.x]) for (const y of [b.min.y, b.max.y])
+        for (const z of [b.min.z, b.max.z]) {
+          const v = new V(x, y, z).applyMatrix4(o.matrixWorld).project(cam);
+          const px = (v.x + 1) / 2 * r.width, py = (1 - v.y) / 2 * r.height;
+          lo = [Math.min(lo[0], px), Math.min(lo[1], py)];
+          hi = [Math.max(hi[0], px), Math.max(hi[1], py)]; n++;
+        }
+    });
+  }
+  const ram = [...document.querySelectorAll('button')].find(b => b.innerText.trim() === 'Ram');
+  const charts = Object.values((window.__viserTestpoints || {}).uplots || {});
+  return {lo, hi, n, canvas: {x: r.x, y: r.y, width: r.width, height: r.height},
+          ram: ram ? ram.getBoundingClientRect().x : null,
+          charts: charts.map(c => c.chart.root.getBoundingClientRect().right)};
+}"""
+
+
+def _device_on_canvas(page) -> dict:
+    return page.evaluate(_DEVICE_ON_CANVAS)
+
+
+def _framed(d: dict) -> bool:
+    w, h = d["canvas"]["width"], d["canvas"]["height"]
+    inside = d["lo"][0] >= 0 and d["lo"][1] >= 0 and d["hi"][0] <= w and d["hi"][1] <= h
+    fill = max((d["hi"][0] - d["lo"][0]) / w, (d["hi"][1] - d["lo"][1]) / h)
+    return d["n"] > 100 and inside and fill > 0.85
+
+
+def _wait_framed(page, seconds: float = 60.0) -> dict:
+    """The projected device once the camera holds still, framed (or the last look)."""
+    end = time.monotonic() + seconds
+    last = None
+    while time.monotonic() < end:
+        d = _device_on_canvas(page)
+        if last is not None and d["lo"] == last["lo"] and d["hi"] == last["hi"] and _framed(d):
+            return d
+        last = d
+        page.wait_for_timeout(400)
+    return last
 
 
 def _canvas_box(page):
@@ -164,6 +249,30 @@ def _plots(page):
         const reg = (window.__viserTestpoints || {}).uplots || {};
         return Object.values(reg).map(e => Array.from(e.chart.data[1] || [])
             .filter(v => v !== null && Number.isFinite(v)).length); }""")
+
+
+_MARKER_PIXELS = """(label) => {
+  const c = Object.values(window.__viserTestpoints.uplots)
+    .find(e => e.chart.series.some(s => s.label === 'shell velocity v_s')).chart;
+  const k = c.series.findIndex(s => s.label === label);
+  const ys = Array.from(c.data[k]); const i = ys.indexOf(Math.max(...ys));
+  const px = Math.round(c.valToPos(c.data[0][i], 'x', true));
+  const want = c.series[k].stroke();       // '#rrggbb'
+  const rgb = [1, 3, 5].map(j => parseInt(want.slice(j, j + 2), 16));
+  const H = c.ctx.canvas.height; let n = 0;
+  for (let dx = -2; dx <= 2; dx++) {
+    const col = c.ctx.getImageData(px + dx, 0, 1, H).data;
+    for (let j = 0; j < col.length; j += 4)
+      if (Math.abs(col[j] - rgb[0]) + Math.abs(col[j + 1] - rgb[1])
+          + Math.abs(col[j + 2] - rgb[2]) < 90) n++;
+  }
+  return {n, plot: c.bbox.height, t: c.data[0][i]};
+}"""
+
+
+def _marker_pixels(page, label: str) -> dict:
+    """Pixels of the marker series ``label`` drawn in its column of the velocity chart."""
+    return page.evaluate(_MARKER_PIXELS, label)
 
 
 def _readout(page) -> dict[str, str]:
@@ -204,11 +313,60 @@ def test_page_connects_and_draws_the_device(page):
     assert page.get_by_text("No ram yet: press Ram.").is_visible()
 
 
+def _check_framed(page, name: str) -> None:
+    d = _wait_framed(page)
+    w, h = d["canvas"]["width"], d["canvas"]["height"]
+    page.screenshot(path=str(ARTIFACTS / f"{name}.png"))
+    assert d["n"] > 100, d                                     # the device's meshes are there
+    assert d["lo"][0] >= 0 and d["lo"][1] >= 0, d              # nothing off the canvas ...
+    assert d["hi"][0] <= w and d["hi"][1] <= h, d
+    fill = max((d["hi"][0] - d["lo"][0]) / w, (d["hi"][1] - d["lo"][1]) / h)
+    assert fill > 0.85, d                                      # ... and not small in it
+    # the canvas is the visible part: the panels are beside it, not over it
+    left, right = d["canvas"]["x"], d["canvas"]["x"] + w
+    assert d["ram"] is not None and d["ram"] >= right - 1, d
+    assert d["charts"] and max(d["charts"]) <= left + 1, d
+
+
+def test_the_device_starts_framed_in_the_visible_canvas(page, small_page):
+    _check_framed(page, "framed-1400x900-0deg")
+    _check_framed(small_page, "framed-1024x700-0deg")
+
+
+def test_the_framing_follows_the_elevation_at_every_window_size(page, small_page):
+    _type(page, "Elevation (°)", "70")
+    page.get_by_text("Changed: press Ram").wait_for(timeout=SLOW)
+    try:
+        _check_framed(page, "framed-1400x900-70deg")
+        _check_framed(small_page, "framed-1024x700-70deg")
+    finally:
+        _type(page, "Elevation (°)", "0")
+        page.get_by_text("Changed: press Ram").wait_for(timeout=SLOW)
+    _check_framed(page, "framed-1400x900-0deg-again")
+
+
+def test_frame_the_device_brings_back_a_camera_the_user_moved(page):
+    box = _canvas_box(page)
+    cx, cy = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    before = _device_on_canvas(page)
+    page.mouse.move(cx, cy)
+    page.mouse.wheel(0, -1500)                     # zoom in: the device runs off the canvas
+    page.mouse.down()
+    page.mouse.move(cx + 120, cy + 40, steps=8)    # and orbit
+    page.mouse.up()
+    page.wait_for_timeout(1500)
+    moved = _device_on_canvas(page)
+    assert moved["lo"] != before["lo"] and not _framed(moved), moved
+    page.screenshot(path=str(ARTIFACTS / "framing-user-moved.png"))
+    page.get_by_role("button", name="Frame the device").click(timeout=SLOW)
+    _check_framed(page, "framing-after-frame-the-device")
+
+
 def test_ram_gives_a_verdict_and_plots(page):
     t0 = time.monotonic()
     readout = _ram(page)
     verdict = page.locator("#rammer-readout").get_attribute("data-verdict")
-    assert verdict in ("within", "below", "above", "not rammed")
+    assert verdict in ("within", "marginal", "below", "above", "not rammed")
     word = page.locator("#rammer-readout td[data-field='Verdict (Table 1)'] .verdict")
     assert word.inner_text() == verdict
     assert re.fullmatch(r"\d+\.\d{3} s", readout["Time to ram"])
@@ -228,9 +386,7 @@ def test_ram_gives_a_verdict_and_plots(page):
 
 def test_changing_the_elevation_and_ramming_again_changes_the_readout(page):
     before = _readout(page)
-    field = page.get_by_label("Elevation (°)")
-    field.fill("60")
-    field.press("Tab")
+    _type(page, "Elevation (°)", "60")
     page.get_by_text("Changed: press Ram").wait_for(timeout=SLOW)
     after = _ram(page, previous_time=before["Time to ram"])
     assert after["Time to ram"] != before["Time to ram"]
@@ -239,23 +395,61 @@ def test_changing_the_elevation_and_ramming_again_changes_the_readout(page):
     assert "60°" in head and "previous" in head and "0°" in head   # the previous run is kept
     page.wait_for_timeout(6000)                                    # let the playback finish
     page.screenshot(path=str(ARTIFACTS / "viewer-60deg.png"))
+    # the markers are drawn, at the end of the run too (they were not: a NaN next to
+    # a marker in its pixel column made uPlot drop it)
+    for label, share in (("now", 0.6), ("end position", 0.25)):    # solid; dashed 3-3
+        m = _marker_pixels(page, label)
+        assert m["n"] > share * m["plot"], (label, m)
 
 
-def test_a_bad_input_shows_the_cli_message_and_the_server_keeps_serving(page):
-    import rammer_mj
-
-    with pytest.raises(rammer_mj.ConfigError) as err:
-        rammer_mj.load_config(overrides={"mechanics.clearance": 0.6})
-    field = page.get_by_label("Clearance (mm)")
-    field.fill("600")
-    field.press("Tab")
+def test_a_bad_input_is_said_in_the_boxs_unit_and_the_server_keeps_serving(page):
+    _type(page, "Clearance (mm)", "600")
     status = page.locator("#rammer-status[data-kind='error']")
     status.wait_for(timeout=SLOW)
-    assert str(err.value) in status.inner_text()
+    assert "Clearance (mm): 600 mm is too large; use at most 500 mm" in status.inner_text()
+    _type(page, "Source pressure (MPa)", "3900000")          # pascals, typed into MPa
+    page.get_by_text("3900000 MPa is too large").wait_for(timeout=SLOW)
+    assert "3900000 Pa is 3.9 MPa" in _status(page)[1]
     page.screenshot(path=str(ARTIFACTS / "viewer-bad-input.png"))
-    field.fill("20")
-    field.press("Tab")
+    _type(page, "Source pressure (MPa)", "3.9")
+    page.get_by_text("Clearance (mm): 600 mm").wait_for(timeout=SLOW)   # the other is still bad
+    _type(page, "Clearance (mm)", "20")
     page.locator("#rammer-status[data-kind='info']").wait_for(timeout=SLOW)
+
+
+# What viser's number inputs made of these (issue 9 §3, issue 10 §2).
+_REFUSED = [
+    ("Elevation (°)", "1,5", "'1,5' is not a number; write the decimal point as a point: 1.5"),
+    ("Elevation (°)", "45abc", "'45abc' is not a number"),
+    ("Elevation (°)", "--5", "'--5' is not a number"),
+    ("Elevation (°)", "1e999", "1e999 is too large to be a number here"),
+    ("Time step (ms)", "1e-9", "1e-9 ms is too small; use at least 0.01 ms"),
+    ("Time step (ms)", "0.0001", "0.0001 ms is too small; use at least 0.01 ms"),
+]
+
+
+def test_a_box_keeps_what_was_typed_and_refuses_it_in_words(page):
+    for label, text, words in _REFUSED:
+        _type(page, label, text)
+        page.get_by_text(f"{label}: {words}").wait_for(timeout=SLOW)
+        assert _box(page, label).input_value() == text           # not rewritten by the page
+        assert _status(page)[0] == "error"
+        _type(page, label, "0.1" if label.startswith("Time") else "0")
+        page.locator("#rammer-status[data-kind='info']").wait_for(timeout=SLOW)
+    # exact values: the run's name repeats what the server took, in the box's unit
+    before = _readout(page)["Time to ram"]
+    _type(page, "Clearance (mm)", "0.02")
+    _type(page, "Tray friction (–)", "0.125")
+    page.get_by_text("Changed: press Ram").wait_for(timeout=SLOW)
+    assert _box(page, "Clearance (mm)").input_value() == "0.02"
+    assert _box(page, "Tray friction (–)").input_value() == "0.125"
+    _ram(page, previous_time=before)
+    head = page.locator("#rammer-readout").inner_text()
+    assert "clearance 0.02 mm" in head and "friction 0.125" in head, head
+    page.screenshot(path=str(ARTIFACTS / "viewer-exact-inputs.png"))
+    _type(page, "Clearance (mm)", "20")
+    _type(page, "Tray friction (–)", "0.15")
+    page.get_by_text("Changed: press Ram").wait_for(timeout=SLOW)
 
 
 def test_two_tabs_share_the_viewer(browser, server, problems, page):
@@ -264,9 +458,7 @@ def test_two_tabs_share_the_viewer(browser, server, problems, page):
         page.locator("#rammer-readout[data-verdict]").wait_for(timeout=SLOW)
         second.locator("#rammer-readout[data-verdict]").wait_for(timeout=SLOW)
         assert _readout(second) == _readout(page)
-        field = second.get_by_label("Elevation (°)")
-        field.fill("30")
-        field.press("Tab")
+        _type(second, "Elevation (°)", "30")
         second.get_by_text("Changed: press Ram").wait_for(timeout=SLOW)
         before = _readout(page)["Time to ram"]
         _ram(second, previous_time=before)
@@ -279,6 +471,30 @@ def test_two_tabs_share_the_viewer(browser, server, problems, page):
         second.screenshot(path=str(ARTIFACTS / "viewer-second-tab.png"))
     finally:
         second.close()
+
+
+def test_a_ram_shows_in_every_tab_and_any_tab_can_cancel_it(browser, server, problems, page):
+    _type(page, "Source pressure (MPa)", "0.3")        # too weak: runs to the longest trial
+    _type(page, "Longest trial (s)", "15")
+    page.get_by_text("Changed: press Ram").wait_for(timeout=SLOW)
+    second = _open(browser, server, problems)
+    try:
+        page.get_by_role("button", name="Ram", exact=True).click(timeout=SLOW)
+        second.get_by_text("simulated").wait_for(timeout=SLOW)   # the other tab sees the ram
+        kind, text = _status(second)
+        assert kind == "busy" and "Ramming" in text and "shell at" in text, text
+        assert second.get_by_role("button", name="Ramming…").is_disabled()
+        second.screenshot(path=str(ARTIFACTS / "viewer-ram-running-other-tab.png"))
+        second.get_by_role("button", name="Cancel", exact=True).click(timeout=SLOW)
+        for p in (second, page):
+            p.get_by_text("Cancelled at simulated").wait_for(timeout=SLOW)
+            assert p.get_by_role("button", name="Ram", exact=True).is_enabled()
+        assert _status(page)[0] == "warn"
+        assert not page.get_by_role("button", name="Cancel", exact=True).is_visible()
+    finally:
+        second.close()
+        _type(page, "Source pressure (MPa)", "3.9")
+        _type(page, "Longest trial (s)", "6")
 
 
 def test_no_console_errors(page, problems):

@@ -193,6 +193,97 @@ def test_framing_a_region_of_the_canvas():
     assert px[:, 1].max() <= 0.4 * h + 1e-6 and px[:, 1].min() >= -1e-6
 
 
+class _FakeCamera:
+    def __init__(self, w, h):
+        self.position, self.look_at = np.array([0.0, -9.0, 4.0]), np.zeros(3)
+        self.up_direction, self.fov = (0.0, 0.0, 1.0), 0.8
+        self.image_width, self.image_height = w, h
+        self.callbacks = []
+
+    def on_update(self, cb):
+        self.callbacks.append(cb)
+
+    def report(self, position=None, look_at=None, size=None):
+        """The browser reports its camera (as it does after every change)."""
+        if position is not None:
+            self.position, self.look_at = np.asarray(position), np.asarray(look_at)
+        if size is not None:
+            self.image_width, self.image_height = size
+        for cb in self.callbacks:
+            cb(self)
+
+
+class _FakeClient:
+    def __init__(self, cid, w, h):
+        self.client_id, self.camera = cid, _FakeCamera(w, h)
+
+    @contextlib.contextmanager
+    def atomic(self):
+        yield
+
+
+class _FakeServer:
+    def __init__(self):
+        self.initial_camera = SimpleNamespace()
+        self.clients, self.connect, self.disconnect = {}, [], []
+
+    def on_client_connect(self, cb):
+        self.connect.append(cb)
+
+    def on_client_disconnect(self, cb):
+        self.disconnect.append(cb)
+
+    def get_clients(self):
+        return dict(self.clients)
+
+    def join(self, client):
+        self.clients[client.client_id] = client
+        for cb in self.connect:
+            cb(client)
+
+
+def test_each_tab_is_framed_for_its_canvas_and_followed_until_the_user_moves_it(monkeypatch):
+    from viewer import cameras
+
+    monkeypatch.setattr(cameras, "_GRACE", 0.0)
+    cfg = rammer_mj.load_config()
+    model = rammer_mj.build_model(cfg)
+    server = _FakeServer()
+    tabs = cameras.TabCameras(server, model, cfg)
+    wide, narrow = _FakeClient(1, 1030, 900), _FakeClient(2, 336, 700)
+    server.join(wide)
+    server.join(narrow)
+    pts = device_points(model, cfg)
+    for c in (wide, narrow):                     # started framed, each for its own canvas
+        w, h = c.camera.image_width, c.camera.image_height
+        assert np.allclose(c.camera.position, vframing.frame(pts, w / h)[0])
+        px = vframing.project(pts, c.camera.position, c.camera.look_at, w, h)
+        assert px.min() >= 0 and px[:, 0].max() <= w and px[:, 1].max() <= h
+    # the canvas changes shape (a resized window): framed again
+    narrow.camera.report(size=(500, 700))
+    assert np.allclose(narrow.camera.position, vframing.frame(pts, 500 / 700)[0])
+    # the device changes (70°): both follow
+    m70 = rammer_mj.build_model(cfg.replace({"mechanics.elevation_deg": 70.0}))
+    cfg70 = cfg.replace({"mechanics.elevation_deg": 70.0})
+    tabs.set_device(m70, cfg70)
+    p70 = device_points(m70, cfg70)
+    assert np.allclose(wide.camera.position, vframing.frame(p70, 1030 / 900)[0])
+    # a late report of the pose before is not the user's move ...
+    old = vframing.frame(pts, 1030 / 900)
+    wide.camera.report(*old)
+    assert tabs.following(wide)
+    # ... an orbit is: after it the tab keeps its camera
+    for k in range(3):
+        wide.camera.report([1.0 + k, -7.0, 6.0], [0.0, 0.0, 3.0])
+    assert not tabs.following(wide) and tabs.following(narrow)
+    tabs.set_device(model, cfg)
+    assert np.allclose(wide.camera.position, [3.0, -7.0, 6.0])          # left alone
+    assert np.allclose(narrow.camera.position, vframing.frame(pts, 500 / 700)[0])
+    tabs.frame(wide)                                                     # Frame the device
+    assert tabs.following(wide)
+    assert np.allclose(wide.camera.position, vframing.frame(pts, 1030 / 900)[0])
+
+
 # ------------------------------------------------------------------ poses
 
 
@@ -452,6 +543,7 @@ def test_a_ram_that_fails_says_not_rammed(app):
         assert app.current.t_end == pytest.approx(s["t_end"])
         data = app.plotset.data("velocity", 1.0)
         assert len(data) == 6                                   # no end-position marker
+        assert len(app.plotset.series("velocity")) == 6
     finally:
         app.set_input("pressure", "3.9")
 
@@ -602,9 +694,12 @@ def test_plot_data_markers_gaps_and_units():
     assert np.allclose(shell_p, 2.0) and np.allclose(rammer[x <= 0.9], 0.5)
     lo, hi = ps.ranges["velocity"]
     assert lo < 0.0 < 2.0 < hi
-    assert np.count_nonzero(np.isfinite(now)) == 2
-    assert set(x[np.isfinite(now)]) == {0.5} and sorted(now[np.isfinite(now)]) == [lo, hi]
-    assert np.allclose(x[np.isfinite(end)], 0.9)
+    # markers: a spike to the top of the range at the marked time, out of sight elsewhere
+    # (finite: a NaN in the marker's pixel column makes uPlot drop the marker)
+    for marker, t in ((now, 0.5), (end, 0.9)):
+        assert np.all(np.isfinite(marker))
+        assert np.count_nonzero(marker >= lo) == 1 and marker.max() == hi
+        assert x[np.argmax(marker)] == pytest.approx(t) and np.all(marker[marker < hi] < lo)
     _x, p1, p2, *_ = ps.data("pressure", 0.5)
     assert np.nanmax(p1) == pytest.approx(2.0) and np.nanmax(p2) == pytest.approx(4.0)  # MPa
     assert all(len(a) == len(x) for a in ps.data("pressure", 0.0))

@@ -264,7 +264,11 @@ class ViewerApp(Playback):
         motor = str(self.motor_input.value)
         if motor != self.base_config["motor"]:
             values["motor"] = motor
-        for f in (*FIELDS, *ADVANCED_FIELDS):
+        boxes = [*FIELDS, *ADVANCED_FIELDS]
+        if self._last_field in boxes:    # the box just typed in speaks first
+            boxes.remove(self._last_field)
+            boxes.insert(0, self._last_field)
+        for f in boxes:
             si = f.parse(self.inputs[f.name].value)
             if si != self.base_config[f.key]:
                 values[f.key] = si

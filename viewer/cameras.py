@@ -13,6 +13,7 @@ the framing.
 from __future__ import annotations
 
 import math
+import sys
 import threading
 import time
 from dataclasses import dataclass, field
@@ -30,7 +31,8 @@ __all__ = ["DEFAULT_ASPECT", "TabCameras", "device_points"]
 
 PANEL_WIDTH = 340          # px, each of the two docked panels
 DEFAULT_ASPECT = (1400 - 2 * PANEL_WIDTH) / 900   # the canvas a 1400×900 window leaves
-_GRACE = 1.0               # s after a framing in which the browser may still report the old pose
+_GRACE = 1.0               # s after a framing in which any report counts as the old pose
+_HISTORY = 4               # poses set on a tab that its late camera reports may still show
 
 
 def device_points(model: mujoco.MjModel, cfg: Config) -> np.ndarray:
@@ -51,6 +53,14 @@ class _Framed:
     look_at: np.ndarray
     aspect: float
     when: float = field(default_factory=time.monotonic)
+    earlier: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)
+    strikes: int = 0         # reports in a row of a pose the framing did not set
+
+    def ours(self, pos: np.ndarray, look: np.ndarray) -> bool:
+        """Whether a reported pose is one the framing set (now or a moment ago)."""
+        tol = 1e-3 * max(float(np.linalg.norm(self.look_at - self.position)), 1.0)
+        return any(np.linalg.norm(pos - p) <= tol and np.linalg.norm(look - q) <= tol
+                   for p, q in [(self.position, self.look_at), *self.earlier])
 
 
 class TabCameras:
@@ -66,6 +76,7 @@ class TabCameras:
         cam = server.initial_camera           # what a tab shows before it reports its canvas
         cam.fov = math.radians(framing.FOV_DEG)
         cam.position, cam.look_at = self.default
+        self._initial = tuple(np.array(v, float) for v in self.default)
         cam.up = (0.0, 0.0, 1.0)
         server.on_client_connect(self._on_connect)
         server.on_client_disconnect(lambda c: self._framed.pop(c.client_id, None))
@@ -89,34 +100,53 @@ class TabCameras:
         aspect = aspect_of(client)
         pos, look = framing.frame(self.points, aspect)
         with self._lock:
-            self._framed[client.client_id] = _Framed(pos, look, aspect)
+            before = self._framed.get(client.client_id)
+            # The tab may still report poses it had before this one reached it: the
+            # ones set earlier, and the initial camera it started from.
+            earlier = ([(before.position, before.look_at), *before.earlier] if before
+                       else [])[:_HISTORY] + [self._initial]
+            self._framed[client.client_id] = _Framed(pos, look, aspect, earlier=earlier)
             self.framings += 1
         with client.atomic():
             client.camera.fov = math.radians(framing.FOV_DEG)
             client.camera.up_direction = (0.0, 0.0, 1.0)
             # In this order: viser moves look_at along with a new position.
-            client.camera.position = pos
+            try:
+                client.camera.position = pos
+            except ValueError:   # the tab reported a non-finite pose: look_at mends it
+                pass
             client.camera.look_at = look
         return pos, look
 
     def _on_connect(self, client: Any) -> None:
-        self.frame(client)
         client.camera.on_update(lambda _cam: self._on_camera(client))
+        try:
+            self.frame(client)
+        except (AssertionError, TypeError, ValueError) as err:   # a tab's odd first report
+            print(f"rammer-mj view: could not frame a tab ({err})", file=sys.stderr)
 
     def _on_camera(self, client: Any) -> None:
+        try:
+            self._follow(client)
+        except (AssertionError, TypeError, ValueError) as err:
+            print(f"rammer-mj view: could not frame a tab ({err})", file=sys.stderr)
+
+    def _follow(self, client: Any) -> None:
         framed = self._framed.get(client.client_id)
         if framed is None:
             return
         try:
             pos = np.asarray(client.camera.position, float)
             look = np.asarray(client.camera.look_at, float)
+            w, h = int(client.camera.image_width), int(client.camera.image_height)
         except (AssertionError, TypeError, ValueError):
             return
-        tol = 1e-3 * max(float(np.linalg.norm(framed.look_at - framed.position)), 1.0)
-        moved = (not (np.all(np.isfinite(pos)) and np.all(np.isfinite(look)))
-                 or np.linalg.norm(pos - framed.position) > tol
-                 or np.linalg.norm(look - framed.look_at) > tol)
-        if moved and time.monotonic() - framed.when > _GRACE:
+        if not (np.all(np.isfinite(pos)) and np.all(np.isfinite(look)) and w > 0 and h > 0):
+            return                                       # not a camera a browser can have
+        framed.strikes = 0 if framed.ours(pos, look) else framed.strikes + 1
+        # An orbit or a zoom sends a stream of new poses; a late echo of a pose in
+        # transit is one report.  Three in a row, after the grace time: the user's.
+        if framed.strikes >= 3 and time.monotonic() - framed.when > _GRACE:
             self._framed.pop(client.client_id, None)     # the user has the camera now
             return
         if abs(aspect_of(client) - framed.aspect) > 0.01 * framed.aspect:

@@ -9,9 +9,11 @@ uPlot (aligned mode) draws every series over one x array.  The charts hold the
 current run and the one before it on a common time grid; a series is NaN
 where its run has no data (after its end), which uPlot leaves undrawn because
 the y scales are fixed ranges computed here (with an auto range NaN would
-spoil uPlot's min/max).  The markers are vertical segments: two extra x
-values at the marked time, where the marker series goes from the bottom of
-the range to the top and is NaN everywhere else.
+spoil uPlot's min/max).  A marker is a spike: its series lies below the
+visible range everywhere (clipped away) and reaches the top of the range at
+one extra x value, the marked time, so uPlot draws a vertical line there.
+Not NaN elsewhere: uPlot merges the points that fall in one pixel column, and
+a NaN among them (a grid point next to the marker) wipes the marker out.
 
 People's units on screen; time in seconds (the x scale has ``time=False``,
 otherwise uPlot reads the numbers as dates).
@@ -182,9 +184,9 @@ class PlotSet:
         """(x, current curves, previous curves, now marker, event markers) at time t_now."""
         cols = self.columns[kind]
         lo, hi = self.ranges[kind]
+        below = lo - 4.0 * (hi - lo)                  # out of sight: the plot area clips it
         t_now = float(min(max(t_now, 0.0), self.x_max))
-        marks = [self.current.marks[m] for m in self.marks]
-        extra = [t_now, t_now] + [t for t in marks for _ in (0, 1)]
+        extra = [t_now] + [self.current.marks[m] for m in self.marks]
         x_all = np.concatenate([self.grid, np.asarray(extra, dtype=float)])
         order = np.argsort(x_all, kind="stable")
         x = x_all[order]
@@ -195,8 +197,8 @@ class PlotSet:
         for run in (self.current, self.previous):
             for col in cols:
                 out.append(run.at(col, x) if run is not None else np.full(x.size, np.nan))
-        for i in range(1 + len(marks)):                # "now", then the event markers
-            seg = np.full(x.size, np.nan)
-            seg[where[n + 2 * i]], seg[where[n + 2 * i + 1]] = lo, hi
-            out.append(seg)
+        for i in range(len(extra)):                   # "now", then the event markers
+            spike = np.full(x.size, below)
+            spike[where[n + i]] = hi
+            out.append(spike)
         return tuple(out)
