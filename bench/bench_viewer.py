@@ -11,6 +11,10 @@ receives.  The page renders with software WebGL (SwiftShader) here, a few frames
 second while the scene moves, so the browser's part of the click latency is an
 upper bound for a machine with a GPU.  Targets (issue 4): first frame within 1 s
 of the click for the default ram, at least 30 pose updates a second during playback.
+
+Then the bounds of issue 9 §2: the longest ram the viewer accepts (its step and
+duration limits, ``viewer.fields``) — its wall time and the growth of the
+process's peak memory — and how long Cancel takes to stop it.
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import io
+import resource
 import shutil
 import statistics
 import sys
@@ -27,6 +32,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 import rammer_mj  # noqa: E402
+from viewer import fields  # noqa: E402
 from viewer.app import ViewerApp  # noqa: E402
 
 CHROMIUM = "/usr/bin/chromium"
@@ -73,6 +79,41 @@ def _rate(app: ViewerApp, seconds: float, received: list[float] | None,
     per_frame_ms = 1e3 * (app.stats.render_seconds - r0) / max(app.stats.frames - f0, 1)
     got = (len(received) - n0) / dt if received is not None else float("nan")
     return sent, got, per_frame_ms
+
+
+def _peak_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0   # Linux: KiB
+
+
+def _longest(app: ViewerApp) -> tuple[float, float, float, int]:
+    """(wall s of the longest accepted ram, peak-memory growth MB, Cancel → idle s, steps)."""
+    old = {k: app.inputs[k].value for k in ("pressure", "duration", "timestep")}
+    try:
+        # too weak to ram, so it runs to the end: the most steps the limits allow
+        app.inputs["pressure"].value = "0.3"
+        app.inputs["duration"].value = f"{fields.MAX_STEPS * fields.MIN_TIMESTEP:g}"
+        app.inputs["timestep"].value = f"{fields.MIN_TIMESTEP * 1e3:g}"
+        peak0 = _peak_mb()
+        t0 = time.perf_counter()
+        job = app.request_ram()
+        if job is None:
+            raise RuntimeError(f"the longest ram was refused: {app.error}")
+        app.wait_idle(600)
+        wall = time.perf_counter() - t0
+        steps = app.current.summary.get("steps", 0)
+        grown = _peak_mb() - peak0
+        job = app.request_ram()
+        while job.progress.t < 0.1 * job.progress.t_max and job.running:
+            time.sleep(0.005)
+        t1 = time.perf_counter()
+        app.cancel_ram()
+        app.wait_idle(60)
+        cancel = time.perf_counter() - t1
+    finally:
+        for k, v in old.items():
+            app.inputs[k].value = v
+        app.apply_inputs()
+    return wall, grown, cancel, steps
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -136,6 +177,7 @@ def main(argv: list[str] | None = None) -> int:
                 _wait(lambda: not app.playing, 10)
             sent, got, per_frame = _rate(app, args.seconds, None)
             how = "Ram handler called in-process (no browser)"
+        longest = _longest(app)
     finally:
         with contextlib.redirect_stdout(io.StringIO()):
             app.close()
@@ -152,6 +194,11 @@ def main(argv: list[str] | None = None) -> int:
     if use_browser:
         print(f"                              {got:5.1f} /s websocket frames received by the page")
     print(f"server time per frame (pose, scrubber, plots): {per_frame:.2f} ms")
+    wall, grown, cancel, steps = longest
+    print(f"longest ram the viewer accepts ({fields.MAX_STEPS:,} steps at "
+          f"{fields.MIN_TIMESTEP * 1e3:g} ms; ran {steps:,}): {wall:.2f} s wall, "
+          f"peak memory +{grown:.0f} MB")
+    print(f"Cancel of that ram -> idle: {cancel * 1e3:.0f} ms")
     ok = statistics.median(firsts) < 1.0 and sent >= 30
     print("targets met" if ok else "TARGETS NOT MET")
     return 0 if ok else 1

@@ -564,6 +564,12 @@ def test_cancel_stops_a_long_ram_at_once_and_keeps_the_last_run(app):
         while job.progress.t < 0.5 and time.monotonic() < deadline:   # well under way
             time.sleep(0.01)
         assert 0.5 <= job.progress.t < 15.0
+        # meanwhile the last run still plays and scrubs (every tab shares it)
+        app.seek(0.3)
+        assert app.t == pytest.approx(0.3) and app.current is before
+        app.restart()
+        assert app.playing
+        app.toggle_play()
         t0 = time.monotonic()
         assert app.cancel_ram()
         assert app.wait_idle(5)

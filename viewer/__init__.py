@@ -1,9 +1,14 @@
 """The browser viewer of rammer-mj (``rammer-mj view``), built on viser.
 
 Modules: :mod:`viewer.cli` (the subcommand; imports nothing heavy),
-:mod:`viewer.app` (the server: inputs, Ram, playback, plots),
-:mod:`viewer.scene` (the model's geoms as viser nodes, posed per frame) and
-:mod:`viewer.plots` (the uPlot data).  Only ``rammer_mj``'s public API is used.
+:mod:`viewer.app` (the server: the GUI, Ram and Cancel, the runs),
+:mod:`viewer.fields` (the input boxes: exact parsing, units, the viewer's limits),
+:mod:`viewer.ramjob` (one ram in a thread: progress, cancelling),
+:mod:`viewer.framing` and :mod:`viewer.cameras` (each tab's camera on the device),
+:mod:`viewer.scene` (the model's geoms as viser nodes, posed per frame),
+:mod:`viewer.playback` (the clock and the frame loop), :mod:`viewer.plots` (the
+uPlot data), :mod:`viewer.readout` (the result in words) and :mod:`viewer.guard`
+(what a browser may change).  Only ``rammer_mj``'s public API is used.
 
 Why the geom conversion is our own and not mjviser's (PyPI, 0.0.x, evaluated):
 mjviser merges all geoms of a body into one GLB mesh through trimesh, so the

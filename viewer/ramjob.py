@@ -135,14 +135,13 @@ class RamJob:
 
     def _run(self) -> None:
         try:
-            sim = rammer_mj.Simulation(self.config)
+            runner = None
             try:
+                sim = rammer_mj.Simulation(self.config)
                 self._probe = _Probe(sim, self.config)
                 runner = sim.run
-            except (AttributeError, KeyError, TypeError):
+            except (AttributeError, KeyError, TypeError):   # not the Simulation this expects
                 self._probe = None
-                del sim
-                runner = None
             if self._cancel.is_set():
                 raise Cancelled
             if runner is not None:
