@@ -1,9 +1,9 @@
-"""The viewer without a browser: scene conversion, poses, GUI logic, plots, the `view` command."""
+"""The viewer without a browser: scene conversion, framing, poses, playback, readout, plots,
+the `view` command (inputs, Cancel, the guard and a real process: test_viewer_inputs.py)."""
 
 from __future__ import annotations
 
 import contextlib
-import html
 import io
 import os
 import signal
@@ -21,13 +21,18 @@ import pytest
 from conftest import need
 
 import rammer_mj
+import rammer_mj.table1
 from rammer_mj import ConfigError
 
 viser = need("viser")
 
+from rammer_mj.signals import AMBER, SIGNALS, VERDICT_COLOURS  # noqa: E402
+from viewer import framing as vframing  # noqa: E402
 from viewer import plots as vplots  # noqa: E402
+from viewer import readout as vreadout  # noqa: E402
 from viewer import scene as vscene  # noqa: E402
 from viewer.app import ViewerApp  # noqa: E402
+from viewer.cameras import device_points  # noqa: E402
 from viewer.cli import free_port  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -138,16 +143,144 @@ def test_scene_converts_every_drawable_geom_type(server):
     assert np.asarray(tetra.faces).shape == (4, 3)
 
 
-def test_camera_frames_the_whole_device():
-    model = rammer_mj.build_model()
-    pos, look = vscene.camera_framing(model, panel_fraction=0.0)
-    lo, hi = vscene.device_bounds(model)
-    # Every corner of the device's box lies inside the view cone (45° vertical fov).
-    fwd = (look - pos) / np.linalg.norm(look - pos)
-    for corner in np.array(np.meshgrid(*zip(lo, hi, strict=True))).T.reshape(-1, 3):
-        v = corner - pos
-        assert np.degrees(np.arccos(v @ fwd / np.linalg.norm(v))) < 45.0
-    assert pos[1] < lo[1]                     # from the side of the device, not inside it
+@pytest.mark.parametrize("elevation", [0.0, 70.0])
+@pytest.mark.parametrize("aspect", [712 / 900, 336 / 700, 2.2, 0.45])
+def test_framing_puts_every_corner_inside_the_canvas_and_fills_it(elevation, aspect):
+    cfg = rammer_mj.load_config(overrides={"mechanics.elevation_deg": elevation})
+    model = rammer_mj.build_model(cfg)
+    pts = device_points(model, cfg)
+    h = 900.0
+    w = aspect * h
+    pos, look = vframing.frame(pts, aspect)
+    px = vframing.project(pts, pos, look, w, h)
+    lo, hi = px.min(axis=0), px.max(axis=0)
+    m = vframing.MARGIN / 2 * np.array([w, h])            # the margin, in pixels
+    assert np.all(lo >= m - 1e-6) and np.all(hi <= np.array([w, h]) - m + 1e-6), (lo, hi)
+    # as large as the margin allows in one direction, centred in the other
+    fill = (hi - lo) / np.array([w, h])
+    assert max(fill) == pytest.approx(1 - vframing.MARGIN, abs=1e-6)
+    centre = (lo + hi) / 2 / np.array([w, h])
+    assert centre == pytest.approx([0.5, 0.5], abs=1e-6)
+    # the orbit centre (on the view axis, at the device's depth) is at the device, and
+    # the camera sees it from outside
+    blo, bhi = vframing.device_bounds(pts)
+    outside = np.linalg.norm(np.maximum(blo - look, 0) + np.maximum(look - bhi, 0))
+    assert outside < 0.3 * np.linalg.norm(bhi - blo)
+    assert not np.all((pos >= blo) & (pos <= bhi))
+
+
+def test_framing_covers_the_device_at_the_end_position_too():
+    cfg = rammer_mj.load_config()
+    model = rammer_mj.build_model(cfg)
+    rest = vframing.device_points(model, vscene.visible_geoms(model))
+    both = device_points(model, cfg)
+    assert both.shape[0] == 2 * rest.shape[0]
+    shell = model.geom("shell_nose").id
+    geoms = vscene.visible_geoms(model)
+    k = [g for g in geoms if int(model.geom_type[g]) != mujoco.mjtGeom.mjGEOM_PLANE].index(shell)
+    nose_rest, nose_end = both[8 * k:8 * k + 8], both[rest.shape[0] + 8 * k:][:8]
+    shift = (nose_end - nose_rest).mean(axis=0)
+    assert np.linalg.norm(shift) == pytest.approx(cfg["mechanics.ram_length"], rel=1e-9)
+
+
+def test_framing_a_region_of_the_canvas():
+    cfg = rammer_mj.load_config()
+    pts = device_points(rammer_mj.build_model(cfg), cfg)
+    w, h = 800.0, 800.0
+    pos, look = vframing.frame(pts, w / h, region=(0.0, 0.0, 1.0, 0.4))   # the top 40 %
+    px = vframing.project(pts, pos, look, w, h)
+    assert px[:, 1].max() <= 0.4 * h + 1e-6 and px[:, 1].min() >= -1e-6
+
+
+class _FakeCamera:
+    def __init__(self, w, h):
+        self.position, self.look_at = np.array([0.0, -9.0, 4.0]), np.zeros(3)
+        self.up_direction, self.fov = (0.0, 0.0, 1.0), 0.8
+        self.image_width, self.image_height = w, h
+        self.callbacks = []
+
+    def on_update(self, cb):
+        self.callbacks.append(cb)
+
+    def report(self, position=None, look_at=None, size=None):
+        """The browser reports its camera (as it does after every change)."""
+        if position is not None:
+            self.position, self.look_at = np.asarray(position), np.asarray(look_at)
+        if size is not None:
+            self.image_width, self.image_height = size
+        for cb in self.callbacks:
+            cb(self)
+
+
+class _FakeClient:
+    def __init__(self, cid, w, h):
+        self.client_id, self.camera = cid, _FakeCamera(w, h)
+
+    @contextlib.contextmanager
+    def atomic(self):
+        yield
+
+
+class _FakeServer:
+    def __init__(self):
+        self.initial_camera = SimpleNamespace()
+        self.clients, self.connect, self.disconnect = {}, [], []
+
+    def on_client_connect(self, cb):
+        self.connect.append(cb)
+
+    def on_client_disconnect(self, cb):
+        self.disconnect.append(cb)
+
+    def get_clients(self):
+        return dict(self.clients)
+
+    def join(self, client):
+        self.clients[client.client_id] = client
+        for cb in self.connect:
+            cb(client)
+
+
+def test_each_tab_is_framed_for_its_canvas_and_followed_until_the_user_moves_it(monkeypatch):
+    from viewer import cameras
+
+    monkeypatch.setattr(cameras, "_GRACE", 0.0)
+    cfg = rammer_mj.load_config()
+    model = rammer_mj.build_model(cfg)
+    server = _FakeServer()
+    tabs = cameras.TabCameras(server, model, cfg)
+    wide, narrow = _FakeClient(1, 1030, 900), _FakeClient(2, 336, 700)
+    server.join(wide)
+    server.join(narrow)
+    pts = device_points(model, cfg)
+    for c in (wide, narrow):                     # started framed, each for its own canvas
+        w, h = c.camera.image_width, c.camera.image_height
+        assert np.allclose(c.camera.position, vframing.frame(pts, w / h)[0])
+        px = vframing.project(pts, c.camera.position, c.camera.look_at, w, h)
+        assert px.min() >= 0 and px[:, 0].max() <= w and px[:, 1].max() <= h
+    # the canvas changes shape (a resized window): framed again
+    narrow.camera.report(size=(500, 700))
+    assert np.allclose(narrow.camera.position, vframing.frame(pts, 500 / 700)[0])
+    # the device changes (70°): both follow
+    m70 = rammer_mj.build_model(cfg.replace({"mechanics.elevation_deg": 70.0}))
+    cfg70 = cfg.replace({"mechanics.elevation_deg": 70.0})
+    tabs.set_device(m70, cfg70)
+    p70 = device_points(m70, cfg70)
+    assert np.allclose(wide.camera.position, vframing.frame(p70, 1030 / 900)[0])
+    # a late report of the pose before is not the user's move ...
+    old = vframing.frame(pts, 1030 / 900)
+    wide.camera.report(*old)
+    assert tabs.following(wide)
+    # ... an orbit is: after it the tab keeps its camera
+    for k in range(3):
+        wide.camera.report([1.0 + k, -7.0, 6.0], [0.0, 0.0, 3.0])
+    assert not tabs.following(wide) and tabs.following(narrow)
+    tabs.set_device(model, cfg)
+    assert np.allclose(wide.camera.position, [3.0, -7.0, 6.0])          # left alone
+    assert np.allclose(narrow.camera.position, vframing.frame(pts, 500 / 700)[0])
+    tabs.frame(wide)                                                     # Frame the device
+    assert tabs.following(wide)
+    assert np.allclose(wide.camera.position, vframing.frame(pts, 1030 / 900)[0])
 
 
 # ------------------------------------------------------------------ poses
@@ -232,94 +365,56 @@ def test_readout_has_the_summary_in_peoples_units(app):
     assert f"{s['t_ram']:.3f} s" in text
     assert f"{s['v_shell_end']:.3f} m/s" in text
     assert f"{s['q_supply_mean'] * 1e3:.3f} L/s" in text
-    assert s["verdict"] in ("within", "below", "above", "not rammed")
+    assert s["verdict"] in rammer_mj.table1.VERDICTS
     assert "Cavitation" in text
     assert not app.busy and app.ram_button.disabled is False and app.progress.visible is False
     assert app.current.t_end <= app.scrubber.max < app.current.t_end + 1e-3
 
 
-@pytest.mark.parametrize(("name", "value", "override"), [
-    ("clearance", 600.0, {"mechanics.clearance": 0.6}),
-    ("elevation", 80.0, {"mechanics.elevation_deg": 80.0}),
-    ("pressure", 0.1, {"source.pressure_mean": 1e5}),
-])
-def test_bad_input_shows_the_cli_message_and_keeps_serving(app, name, value, override):
-    with pytest.raises(ConfigError) as err:
-        rammer_mj.load_config(overrides=override)
-    expected = str(err.value)
-    old = app.inputs[name].value
-    runs = app.stats.rams
-    try:
-        assert app.set_input(name, value) is None
-        assert app.error == expected
-        assert html.escape(expected) in app.status.content
-        assert app.request_ram() is None                   # Ram refuses with the same line
-        assert app.error == expected and app.stats.rams == runs
-    finally:
-        assert app.set_input(name, old) is not None
-    assert app.error is None
+# ------------------------------------------------------------------ readout
 
 
-def test_unstable_time_step_shows_the_cli_message(app):
-    cfg = rammer_mj.load_config(overrides={"solver.timestep": 1e-3})
-    with pytest.raises(ConfigError) as err:
-        rammer_mj.check_timestep(cfg)
-    old = app.inputs["timestep"].value
-    try:
-        assert app.set_input("timestep", 1.0) is None       # ms
-        assert app.error == str(err.value)
-    finally:
-        app.set_input("timestep", old)
+def _summary_run(summary, label="linear, 0°"):
+    return SimpleNamespace(summary=summary, label=label, config=rammer_mj.load_config())
 
 
-def test_inputs_are_in_peoples_units(app):
-    cfg = app.config_from_gui()
-    assert cfg == rammer_mj.load_config(overrides={"control.mode": "ram"})   # the fixture's
-    assert app.inputs["stiffness"].value == 200.0           # kN/m
-    assert app.inputs["clearance"].value == 20.0            # mm
-    assert app.inputs["pressure"].value == 3.9              # MPa
-    assert app.inputs["timestep"].value == 0.1              # ms
+def test_readout_takes_summaries_without_the_new_keys_and_with_them():
+    old = {"rammed": True, "verdict": "within", "t_ram": 0.9, "v_shell_end": 1.9}
+    text = vreadout.readout_html(_summary_run(old))
+    assert 'data-verdict="within"' in text and "Seating depth" not in text
+    assert "Outcome" not in text and "suspect" not in text
+    assert VERDICT_COLOURS["within"] in text
+    new = {**old, "verdict": "marginal", "outcome": "seated", "suspect": False,
+           "s_max": 0.0123, "f_retention": 2767.0, "retention_margin": None,
+           "t_reverse": 1.01, "cycle_time": 2.4, "warnings": []}
+    text = vreadout.readout_html(_summary_run(new), _summary_run(old, "previous"))
+    assert f'data-verdict="marginal" style="color:{AMBER}' in text          # amber
+    assert 'data-outcome="seated"' in text and "12.3 mm" in text and "2.77 kN" in text
+    assert "— (level tray)" in text and "2.400 s" in text
+    # a run with warnings is never a clean green pass
+    warned = {**old, "warnings": ["the rammer reached its front stop before the shell"]}
+    text = vreadout.readout_html(_summary_run(warned))
+    assert 'data-suspect="yes"' in text and f"color:{AMBER}" in text
+    assert VERDICT_COLOURS["within"] not in text and "front stop" in text
+    flagged = {**old, "suspect": True}
+    assert 'data-suspect="yes"' in vreadout.readout_html(_summary_run(flagged))
+    # the round, the tray, the linkage and the supply are named
+    assert "152 mm (43.5 kg)" in text and "f = 0.15" in text and "200 kN/m" in text
+    assert "3.9 MPa" in text
 
 
-def test_second_ram_keeps_the_previous_run_and_clear_removes_it(app):
-    first = app.current
-    app.set_input("elevation", 60.0)
-    worker = app.request_ram()
-    assert worker is not None
-    assert app.busy and app.ram_button.disabled and app.progress.visible   # busy state shown
-    assert app.request_ram() is None                     # one ram at a time
-    assert app.wait_idle(60)
-    try:
-        assert app.previous is first and app.current is not first
-        assert "60°" in app.current.label and "0°" in app.previous.label
-        assert app.current.summary["t_ram"] != first.summary["t_ram"]
-        data = app.plotset.data("velocity", 0.2)
-        assert np.isfinite(data[1]).any() and np.isfinite(data[3]).any()   # both runs drawn
-        assert "previous" in app.readout.content
-        assert app.clear_button.disabled is False
-        app.clear_previous()
-        assert app.previous is None and app.clear_button.disabled
-        data = app.plotset.data("velocity", 0.2)
-        assert np.isnan(data[3]).all() and np.isnan(data[4]).all()
-        assert "previous" not in app.readout.content
-    finally:
-        app.set_input("elevation", 0.0)
-
-
-def test_a_ram_that_fails_says_not_rammed(app):
-    try:
-        app.set_input("pressure", 0.3)                        # MPa: too weak to ram
-        assert app.request_ram() is not None and app.wait_idle(60)
-        s = app.current.summary
-        assert s["verdict"] == "not rammed" and not s["rammed"]
-        assert 'data-verdict="not rammed"' in app.readout.content
-        assert s["reason"] in app.readout.content
-        assert 'data-kind="warn"' in app.status.content and app.error is None
-        assert app.current.t_end == pytest.approx(s["t_end"])
-        data = app.plotset.data("velocity", 1.0)
-        assert np.isnan(data[6]).all()                          # no end-position marker
-    finally:
-        app.set_input("pressure", 3.9)
+def test_plots_name_and_colour_each_signal_as_rammer_mj_signals_does():
+    for kind, (_title, req, _opt) in vplots.KINDS.items():
+        series = vplots.series_config(kind)
+        for c, entry in zip(req, series[1:], strict=False):
+            assert entry["label"] == SIGNALS[c].label and entry["stroke"] == SIGNALS[c].colour
+    cur = _fake_run(0.9, "0°")
+    cur.columns["force_band"] = np.linspace(0.0, 3.0, cur.t.size)
+    ps = vplots.PlotSet(cur)
+    assert ps.columns["force"] == ("force_link", "force_band")
+    labels = [e["label"] for e in ps.series("force")]
+    assert SIGNALS["force_band"].label in labels
+    assert len(ps.data("force", 0.3)) == len(ps.series("force"))
 
 
 # ------------------------------------------------------------------ plot data
@@ -345,9 +440,12 @@ def test_plot_data_markers_gaps_and_units():
     assert np.allclose(shell_p, 2.0) and np.allclose(rammer[x <= 0.9], 0.5)
     lo, hi = ps.ranges["velocity"]
     assert lo < 0.0 < 2.0 < hi
-    assert np.count_nonzero(np.isfinite(now)) == 2
-    assert set(x[np.isfinite(now)]) == {0.5} and sorted(now[np.isfinite(now)]) == [lo, hi]
-    assert np.allclose(x[np.isfinite(end)], 0.9)
+    # markers: a spike to the top of the range at the marked time, out of sight elsewhere
+    # (finite: a NaN in the marker's pixel column makes uPlot drop the marker)
+    for marker, t in ((now, 0.5), (end, 0.9)):
+        assert np.all(np.isfinite(marker))
+        assert np.count_nonzero(marker >= lo) == 1 and marker.max() == hi
+        assert x[np.argmax(marker)] == pytest.approx(t) and np.all(marker[marker < hi] < lo)
     _x, p1, p2, *_ = ps.data("pressure", 0.5)
     assert np.nanmax(p1) == pytest.approx(2.0) and np.nanmax(p2) == pytest.approx(4.0)  # MPa
     assert all(len(a) == len(x) for a in ps.data("pressure", 0.0))
