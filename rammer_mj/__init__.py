@@ -7,11 +7,13 @@ Public API::
     model = rammer_mj.build_model(cfg)            # mujoco.MjModel
     result = rammer_mj.run_trial(cfg)             # or engine="reference"
     result.summary["v_shell_end"], result["v_shell"]
+    report = rammer_mj.inspect("inspection.toml", out="runs/insp")   # identify a gun, judge it
 
 SI units throughout (m, kg, s, N, Pa, m³/s); elevation in degrees.
 """
 
 from .config import PARAMS, Config, ConfigError, load_config
+from .inspection import inspect
 from .model import MODEL_PATH, build_model, build_spec
 from .results import COLUMNS, TABLE1_SEPARATE_PROJECTILE, TrialResult, verdict
 from .simulation import REASONS, Simulation, run_trial
@@ -33,6 +35,7 @@ __all__ = [
     "build_model",
     "build_spec",
     "check_timestep",
+    "inspect",
     "load_config",
     "run_trial",
     "step_limits",

@@ -105,6 +105,9 @@ def cmd_trial(args: argparse.Namespace) -> int:
     from .stability import check_timestep
 
     check_timestep(cfg)  # refuse before anything is created
+    from .inspection.cli import measure_writer
+
+    measured = measure_writer(args.measure)  # a bad sensors file, too
     if args.every < 1:
         raise ConfigError(f"--every {args.every}: use a whole number ≥ 1")
     out = check_out_dir(args.out if args.out else default_out("trial"))
@@ -115,6 +118,8 @@ def cmd_trial(args: argparse.Namespace) -> int:
     finally:
         bar.close()
     result.write(out, every=args.every, plot=not args.no_plot)
+    if measured is not None:
+        measured(result, out, quiet=args.quiet)
     if not args.quiet:
         print(format_summary(result.summary))
         for w in result.summary["warnings"]:
@@ -140,6 +145,7 @@ _PLUGINS: list[tuple[str, str]] = [
     ("rammer_mj.compare", "register"),
     ("rammer_mj.sweep", "register"),
     ("rammer_mj.staticforce", "register"),
+    ("rammer_mj.inspection.cli", "register"),
     ("viewer.cli", "register"),
 ]
 
@@ -158,6 +164,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--every", type=int, default=1, metavar="N",
                    help="write every N-th step to timeseries.csv (default 1)")
     p.add_argument("--no-plot", action="store_true", help="skip ram.png")
+    p.add_argument("--measure", metavar="SENSORS.toml",
+                   help="also write measured.csv: the trial as these sensors would read it "
+                        "(rate, noise, quantisation, lag, range; see rammer-mj inspect)")
     p.add_argument("--quiet", "-q", action="store_true", help="no summary, no progress bar")
     p.set_defaults(func=cmd_trial)
 
