@@ -11,6 +11,12 @@ At the optimum ẑ the covariance is s² (JᵀJ)⁻¹ with s² = Σr²/(N − p)
 residual scale: exactly 1 when the noise is as weighted and the model fits);
 95 % intervals are ẑ ± 1.96 σ_z, mapped back through the scale (so a log-scale
 interval is asymmetric and never negative).
+
+Those intervals are a linearisation.  To see where it fails — a parameter whose
+cost is flat on one side and a wall on the other, which the local slope cannot
+tell — the cost is evaluated at each interval's ends (one batch of 2p trials)
+and compared with the quadratic model's ½ δ² (JᵀJ)_jj: :attr:`FitResult.curvature`
+is that ratio for the lower and the upper end (1 where the linearisation holds).
 """
 
 from __future__ import annotations
@@ -51,6 +57,7 @@ class FitResult:
     base: dict[str, Any] = field(default_factory=dict)       # the worker's output at ẑ
     columns: list[dict[str, Any]] = field(default_factory=list)  # ... at ẑ + h e_j
     h: np.ndarray | None = None
+    curvature: list[tuple[float, float]] = field(default_factory=list)
 
     @property
     def values(self) -> dict[str, float]:
@@ -185,6 +192,34 @@ def fit(problems: list[RunProblem], params: list[FitParameter], *, cap: float,
         J[:, j] = (np.concatenate([o["r"] for o in res_j]) - r) / h[j]
     cov, s2 = covariance(J, r)
     dt = float(np.nanmin([o["dt"] for o in base])) if base else math.nan
+    curv = _curvature(obj, z, r, J, cov, lo, hi)
     return FitResult(params, z, cov, J, r, s2, obj.nfev, obj.njev + 1, res.message,
                      bool(res.success), time.perf_counter() - t0, dt,
-                     base={"runs": base}, columns=[{"runs": b} for b in batches[1:]], h=h)
+                     base={"runs": base}, columns=[{"runs": b} for b in batches[1:]], h=h,
+                     curvature=curv)
+
+
+def _curvature(obj: _Objective, z: np.ndarray, r: np.ndarray, J: np.ndarray, cov: np.ndarray,
+               lo: np.ndarray, hi: np.ndarray) -> list[tuple[float, float]]:
+    """True over predicted cost rise at each end of each interval (see the module docstring)."""
+    sd = np.sqrt(np.diag(cov))
+    pts, where = [], []
+    for j in range(len(z)):
+        if not math.isfinite(sd[j]):
+            continue
+        for sign in (-1.0, 1.0):
+            zz = z.copy()
+            zz[j] = float(np.clip(z[j] + sign * Z95 * sd[j], lo[j], hi[j]))
+            if zz[j] != z[j]:
+                pts.append(zz)
+                where.append((j, sign, zz[j] - z[j]))
+    out = [(math.nan, math.nan)] * len(z)
+    if not pts:
+        return out
+    c0 = 0.5 * float(r @ r)
+    ends: dict[tuple[int, float], float] = {}
+    for (j, sign, d), res in zip(where, obj.run(pts), strict=True):
+        rr = np.concatenate([o["r"] for o in res])
+        predicted = 0.5 * d * d * float(J[:, j] @ J[:, j])
+        ends[(j, sign)] = (0.5 * float(rr @ rr) - c0) / predicted if predicted > 0 else math.nan
+    return [(ends.get((j, -1.0), math.nan), ends.get((j, 1.0), math.nan)) for j in range(len(z))]

@@ -2,7 +2,10 @@
 
 A parameter is flagged when
 
-- its 95 % interval is wider than its bounds (the data hardly constrain it),
+- its 95 % interval is wider than its bounds (the data hardly constrain it: not
+  identifiable), or spans more than a factor 2 either way (poorly determined),
+- the cost at its interval's ends is far from what the linearisation predicts
+  (the interval does not hold: a flat side, a wall on the other),
 - the fit ended on one of its bounds (the data pull it further), or
 - it is correlated with another beyond |r| > 0.95 (the data fix a combination) — a
   warning unless both are still determined within ±10 %, then a note.
@@ -33,6 +36,8 @@ __all__ = ["Flag", "identifiability", "CORRELATION_LIMIT", "DEFAULT_NOISE"]
 
 CORRELATION_LIMIT = 0.95
 DETERMINED = 0.10           # a correlated pair both within ±10 %: a note, not a warning
+POORLY = 1.0                # an interval beyond a factor 2 either way: poorly determined
+QUADRATIC = 3.0             # the cost at an interval's end within ×/÷3 of the linearised one
 DEFAULT_FLOW_LAG = 0.03     # s, a turbine flow meter
 # a typical sensor's noise (SI) for a signal the inspection does not measure yet
 DEFAULT_NOISE = {"x_rammer": 2e-4, "x_shell": 5e-4, "v_rammer": 5e-3, "v_shell": 5e-3,
@@ -45,7 +50,7 @@ _UNITS = {"x_rammer": ("mm", 1e3), "x_shell": ("mm", 1e3), "v_rammer": ("m/s", 1
 @dataclass
 class Flag:
     key: str
-    problem: str               # "not identifiable", "at bound", "correlated"
+    problem: str  # not identifiable, poorly determined, interval unreliable, at bound, correlated
     message: str
     severity: str = "warning"  # "note": correlated, but both still determined
     sensor: str | None = None
@@ -73,8 +78,8 @@ class _Candidate:
     def text(self) -> str:
         unit, f = _UNITS[self.signal]
         lag = f", lag {self.sensor.lag * 1e3:g} ms" if self.sensor.lag else ""
-        return (f"{LABELS[self.signal]} in run '{self.run}' at {self.sensor.rate:g} Hz "
-                f"(noise {self.sensor.noise * f:.3g} {unit}{lag})")
+        return (f"{LABELS[self.signal]} in run '{self.run}' at {self.sensor.rate:g} Hz from "
+                f"the distributor opening (noise {self.sensor.noise * f:.3g} {unit}{lag})")
 
 
 def _candidates(res: FitResult, problems: list[RunProblem]) -> list[_Candidate]:
@@ -146,6 +151,17 @@ def identifiability(res: FitResult, problems: list[RunProblem]) -> list[Flag]:
                               f"{p.symbol} ({p.key}) is not identifiable from these "
                               f"measurements: its 95 % interval ({_width_text(res, j, sd[j])}) "
                               "is wider than its bounds"))
+        elif not _determined(res, j, POORLY):
+            flags.append(Flag(p.key, "poorly determined",
+                              f"{p.symbol} ({p.key}) is poorly determined by these "
+                              f"measurements: 95 % interval {_width_text(res, j, sd[j])}"))
+        elif not _quadratic(res, j):
+            a, b = res.curvature[j]
+            flags.append(Flag(p.key, "interval unreliable",
+                              f"{p.symbol} ({p.key}): the cost at the ends of its 95 % interval "
+                              f"rises {_ratio(a)} and {_ratio(b)} of what the linearised fit "
+                              "assumes, so the interval does not hold: the data constrain it "
+                              "on one side only, or hardly at all"))
         elif min(z[j] - lo, hi - z[j]) <= 1e-6 * (hi - lo):
             side = "lower" if z[j] - lo <= hi - z[j] else "upper"
             flags.append(Flag(p.key, "at bound",
@@ -159,7 +175,7 @@ def identifiability(res: FitResult, problems: list[RunProblem]) -> list[Flag]:
                 pa, pb = params[a], params[b]
                 msg = (f"{pa.symbol} and {pb.symbol} are correlated ({r:+.2f}): these "
                        "measurements fix a combination of them better than each")
-                if _determined(res, a) and _determined(res, b):
+                if _determined(res, a, DETERMINED) and _determined(res, b, DETERMINED):
                     flags.append(Flag(pa.key, "correlated", msg + "; both are still determined "
                                       f"({pa.symbol} {_width_text(res, a, sd[a])}, {pb.symbol} "
                                       f"{_width_text(res, b, sd[b])}), and their intervals "
@@ -204,15 +220,29 @@ def identifiability(res: FitResult, problems: list[RunProblem]) -> list[Flag]:
     return flags
 
 
-def _determined(res: FitResult, j: int) -> bool:
-    """A 95 % interval within ±DETERMINED (relative; linear scale: of the bounds' span)."""
+def _quadratic(res: FitResult, j: int) -> bool:
+    """The cost at both ends of the interval rises as the linearisation predicts (within a
+    factor QUADRATIC either way; an end on a bound is not judged)."""
+    if not res.curvature:
+        return True
+    return all(not math.isfinite(c) or 1.0 / QUADRATIC <= c <= QUADRATIC
+               for c in res.curvature[j])
+
+
+def _ratio(c: float) -> str:
+    return "as predicted" if not math.isfinite(c) else f"{c:.2g}×"
+
+
+def _determined(res: FitResult, j: int, within: float = 0.10) -> bool:
+    """A 95 % interval within a factor (1 + ``within``) either way (linear scale: half-width
+    within ``within``/2 of the bounds' span)."""
     p, sd = res.params[j], res.sd[j]
     if not math.isfinite(sd):
         return False
     if p.log:
-        return Z95 * sd <= math.log1p(DETERMINED)
+        return Z95 * sd <= math.log1p(within)
     lo, hi = p.fit_bounds
-    return Z95 * sd <= DETERMINED * (hi - lo)
+    return Z95 * sd <= 0.5 * within * (hi - lo)
 
 
 def _pinv_info(res: FitResult) -> np.ndarray:

@@ -14,6 +14,7 @@
     motor = "linear"              # optional: the configuration's
     sensors = "sensors.toml"      # optional: the sensors (noise, lag, range) that measured it
     t_offset = 0.0                # optional: the file's time at the distributor opening [s]
+    t_start = 0.0                 # optional: fit only from this time [s]
     t_end = 0.9                   # optional: fit only up to this time [s]
     ignore = ["oil_temp"]         # optional: columns that are no signal
     [run.columns]                 # optional: signal = "column" where the names differ
@@ -64,7 +65,7 @@ DEFAULT_ELEVATIONS = (-5.0, 0.0, 15.0, 30.0, 45.0, 60.0, 75.0)
 
 _TOP = ("title", "config", "set", "run", "fit", "verdict", "acceptance")
 _RUN = ("name", "kind", "file", "elevation_deg", "motor", "sensors", "columns", "units",
-        "ignore", "t_offset", "t_end", "set")
+        "ignore", "t_offset", "t_start", "t_end", "set")
 _FIT = ("parameters", "start", "bounds", "noise", "timestep", "max_iterations")
 _VERDICT = ("elevations", "samples", "seed")
 _ACCEPT = ("confidence", "velocity", "seated", "retention_margin_min")
@@ -219,16 +220,20 @@ def _run(where_file: str, i: int, tree: Any, base: Config, root: Path) -> RunSpe
                               "quotes")
         sensors = load_sensors(root / tree["sensors"])
     t_offset = _number(where, "t_offset", tree.get("t_offset", 0.0), "use a time in s")
+    t_start = _number(where, "t_start", tree.get("t_start", 0.0), "use a time ≥ 0 s", 0.0)
     t_end = None
     if "t_end" in tree:
         t_end = _number(where, "t_end", tree["t_end"], "use a time > 0 s", 0.0, True)
+        if t_end <= t_start:
+            raise ConfigError(f"{where}: t_end = {t_end:g} s is not after t_start = "
+                              f"{t_start:g} s; give t_end > t_start")
     ignore = tree.get("ignore", [])
     if not isinstance(ignore, list) or not all(isinstance(c, str) for c in ignore):
         raise ConfigError(f"{where}: ignore = {ignore!r} must be a list of column names, "
                           "e.g. [\"oil_temp\"]")
     trace = read_trace(root / tree["file"], where=where, columns=_table(where, tree, "columns"),
                        units=_table(where, tree, "units"), ignore=ignore, t_offset=t_offset,
-                       t_end=t_end)
+                       t_start=t_start, t_end=t_end)
     if len(trace.channels) == 0:
         raise ConfigError(f"{where}: {trace.path.name} has a time column and no signal; "
                           f"measure at least one of {', '.join(s for s in SIGNALS if s != 't')}")

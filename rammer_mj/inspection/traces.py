@@ -103,14 +103,16 @@ def _number(text: str, where: str, line: int, column: str) -> float:
 
 def read_trace(path: str | Path, *, where: str, columns: Mapping[str, str] | None = None,
                units: Mapping[str, str] | None = None, ignore: Sequence[str] = (),
-               t_offset: float = 0.0, t_end: float | None = None) -> Trace:
+               t_offset: float = 0.0, t_start: float = 0.0, t_end: float | None = None
+               ) -> Trace:
     """Read one measured CSV (see the module docstring).
 
     ``columns`` maps a signal to its column name where they differ; ``units``
     gives the unit of a column whose header has none; ``ignore`` lists columns
     that are no signal.  ``t_offset`` is the file's time at which the
     distributor opened (it becomes t = 0; rows before it are dropped);
-    ``t_end`` drops rows after that time (a ram cut at the end position).
+    ``t_start``, ``t_end`` drop rows before and after those times (a ram cut at the
+    end position, a glitch at the start).
     ``where`` starts every error message (e.g. ``"inspection x.toml: run 1"``).
     """
     path = Path(path)
@@ -211,7 +213,7 @@ def read_trace(path: str | Path, *, where: str, columns: Mapping[str, str] | Non
             values[sig].append((k, _number(row[ci], f"{where}: {path.name}", line_no,
                                            header[ci]) * factor[sig]))
     t_all = np.asarray(t_rows, dtype=float) - float(t_offset)
-    keep = t_all >= -1e-12
+    keep = t_all >= max(t_start, 0.0) - 1e-12
     if t_end is not None:
         keep &= t_all <= t_end + 1e-12
     rows = np.flatnonzero(keep)
