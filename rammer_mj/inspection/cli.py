@@ -54,9 +54,9 @@ def format_inspection(doc: dict[str, Any]) -> str:
                  f"{fit['timestep_s'] * 1e3:.3g} ms, {doc['timing_s']['total']:.1f} s")
     v = doc["verdict"]
     for r in v["elevations"]:
-        vend = "not rammed" if r["v_end"] is None else f"{r['v_end']:.2f} m/s"
+        vend = "not rammed" if r["v_end"] is None else f"{r['v_end']:.3f} m/s"
         span = "" if r["v_end_p2_5"] is None else \
-            f" (95 %: {r['v_end_p2_5']:.2f}–{r['v_end_p97_5']:.2f})"
+            f" (95 %: {r['v_end_p2_5']:.3f}–{r['v_end_p97_5']:.3f})"
         seat = "" if r.get("outcome") is None else f", {r['outcome']}" + (
             "" if r.get("retention_margin") is None else
             f", margin {r['retention_margin']:.2f}")

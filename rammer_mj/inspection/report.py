@@ -84,8 +84,8 @@ def _elevation_table(v: Mapping[str, Any]) -> str:
     rows = []
     for r in v["elevations"]:
         span = "—" if r["v_end_p2_5"] is None else \
-            f"{r['v_end_p2_5']:.2f}–{r['v_end_p97_5']:.2f}"
-        vend = "not rammed" if r["v_end"] is None else f"{r['v_end']:.2f} m/s"
+            f"{r['v_end_p2_5']:.3f}–{r['v_end_p97_5']:.3f}"
+        vend = "not rammed" if r["v_end"] is None else f"{r['v_end']:.3f} m/s"
         cls = "good" if r["verdict"] == "within" else "bad"
         cells = (f"<td>{r['elevation_deg']:g}°</td><td>{vend}</td><td>{span}</td>"
                  f"<td>{r['p_inside']:.2f}</td><td class='l {cls}'>{_e(r['verdict'])}</td>")

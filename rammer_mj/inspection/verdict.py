@@ -179,7 +179,8 @@ def judge(insp: Inspection, pred: dict[str, Any]) -> dict[str, Any]:
                               "why": "this build of rammer-mj does not simulate the seating "
                                      "cycle (MODEL.md §7); set acceptance.seated = false to "
                                      "judge the velocity alone"}
-            unjudged.append("seating not judged: no seating cycle in this build")
+            unjudged.append("seating not judged: this build does not simulate the seating "
+                            "cycle (MODEL.md §7)")
         else:
             bad = [r for r in rows if r["outcome"] != "seated" or r["seated_share"] < conf]
             text = [f"{r['elevation_deg']:g}°: {r['outcome']} (seated in "
@@ -207,17 +208,22 @@ def judge(insp: Inspection, pred: dict[str, Any]) -> dict[str, Any]:
         unjudged.append("no elevations to judge (verdict.elevations = [])")
     else:
         status = "fail" if fails else ("incomplete" if unjudged else "pass")
-    reason = "; ".join(fails) if fails else "; ".join(unjudged) if unjudged else \
-        "every criterion holds at every elevation"
+    held = [_HELD[name] for name, c in crit.items() if c["status"] == "pass"]
+    reason = "; ".join(fails) if fails else "; ".join(held + unjudged)
     return {"status": status, "reason": reason, "criteria": crit, "elevations": rows,
             "band": [lo, hi], "band_outer": list(b.outer), "kind": kind, "confidence": conf,
             "samples": insp.verdict.samples, "seed": insp.verdict.seed,
             "warnings": warnings, "seating_modelled": bool(rows) and seat_known}
 
 
+_HELD = {"velocity": "end velocity inside Table 1 at every elevation",
+         "seated": "seated at every elevation",
+         "retention_margin": "retention margin above the minimum at every elevation"}
+
+
 def _vtext(r: dict[str, Any]) -> str:
     if r["v_end"] is None:
         return f"not rammed ({r['reason']})"
     span = "" if r["v_end_p2_5"] is None else \
-        f" (95 % of draws {r['v_end_p2_5']:.2f}–{r['v_end_p97_5']:.2f})"
-    return f"{r['v_end']:.2f} m/s{span}"
+        f" (95 % of draws {r['v_end_p2_5']:.3f}–{r['v_end_p97_5']:.3f})"
+    return f"{r['v_end']:.3f} m/s{span}"
