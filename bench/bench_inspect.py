@@ -1,6 +1,7 @@
 """Benchmark of `rammer-mj inspect` on the example data set (examples/inspection).
 
-    .venv/bin/python bench/bench_inspect.py [--seeds 10] [--workers N] [--skip-coverage] [--skip-step]
+    .venv/bin/python bench/bench_inspect.py [--seeds 10] [--workers N] [--skip-coverage]
+                                               [--skip-step]
 
 1. Wall time of the example inspection (an off-load and a ram run, 8 fitted parameters, the
    verdict at 7 elevations × 33 trials), on N workers, and its fitted-vs-true table.

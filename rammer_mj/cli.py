@@ -118,14 +118,14 @@ def cmd_trial(args: argparse.Namespace) -> int:
     finally:
         bar.close()
     result.write(out, every=args.every, plot=not args.no_plot)
-    if measured is not None:
-        measured(result, out, quiet=args.quiet)
     if not args.quiet:
         print(format_summary(result.summary))
         for w in result.summary["warnings"]:
             print(f"  warning            {w}")
         print(f"  written            {out}/timeseries.csv, summary.json"
               + ("" if args.no_plot else ", ram.png"))
+    if measured is not None:
+        measured(result, out, quiet=args.quiet)
     return 0
 
 

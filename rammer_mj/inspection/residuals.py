@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from ..config import Config, ConfigError
-from .sensors import Sensor, lag_filter
+from .sensors import lag_filter
 
 __all__ = ["SignalData", "RunProblem", "task", "timestep_for", "simulate", "STEP_CAP",
            "STEP_MARGIN", "CANDIDATE_RATE", "PENALTY"]
@@ -55,10 +55,6 @@ class SignalData:
     sigma: float           # standard deviation of a reading (SI)
     lag: float = 0.0       # the sensor's first-order lag [s]
     sigma_source: str = ""
-
-    @property
-    def sensor(self) -> Sensor:
-        return Sensor(self.name, lag=self.lag)
 
 
 @dataclass

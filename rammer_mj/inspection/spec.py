@@ -364,11 +364,14 @@ def load_inspection(source: str | Path | Mapping[str, Any],
     if not isinstance(runs_tree, list):
         raise ConfigError(f"{where}: run must be an array of tables: write [[run]], not [run]")
     runs = [_run(where, i, t, base, root) for i, t in enumerate(runs_tree, start=1)]
+    named = [isinstance(t, Mapping) and "name" in t for t in runs_tree]
     names = [r.name for r in runs]
-    for r in runs:
+    for r, given in zip(runs, named, strict=True):
         if names.count(r.name) > 1:
-            raise ConfigError(f"{where}: two runs are named {r.name!r}; give each run its own "
-                              "name = \"...\"")
+            if given:
+                raise ConfigError(f"{where}: two runs are named {r.name!r}; give each run its "
+                                  "own name = \"...\"")
+            r.name = f"{r.kind} {r.index}"   # two unnamed runs of one kind
     fit = _fit(where, _table(where, tree, "fit"))
     verdict = _verdict(where, _table(where, tree, "verdict"))
     acceptance = _acceptance(where, _table(where, tree, "acceptance"))

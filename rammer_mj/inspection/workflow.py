@@ -88,6 +88,9 @@ def make_parameters(insp: Inspection, est: Mapping[str, Estimate]
         cap = None
         if k in ("rotary.R1", "rotary.R2"):
             cap = (insp.base[f"{k}_start"], f"{k}_start")
+        elif k == "mechanics.clearance":  # the end position must stay inside the stroke
+            cap = (insp.base["linear.stroke"] - insp.base["mechanics.ram_length"],
+                   "linear.stroke − mechanics.ram_length")
         e = est.get(k)
         if k in start:
             s0, given = start[k], True
@@ -185,8 +188,7 @@ def inspect(inspection: str | Path | Mapping[str, Any], out: str | Path | None =
     params, notes = make_parameters(insp, est)
     problems = build_problems(insp)
     cap = STEP_CAP if insp.fit.timestep == "auto" else float(insp.fit.timestep)
-    n_workers = 1 if executor is None and workers == 1 else \
-        (workers or default_workers()) if executor is None else None
+    n_workers = "executor" if executor is not None else (workers or default_workers())
     say(f"stage 1 done; fitting {len(params)} parameters to {sum(p.n for p in problems)} "
         f"samples of {len(problems)} run(s)")
     with pool(workers, executor) as ex:
@@ -201,7 +203,7 @@ def inspect(inspection: str | Path | Mapping[str, Any], out: str | Path | None =
         t_verdict = time.perf_counter() - t_v
     verdict = judge(insp, pred)
     doc = _document(insp, est, params, res, flags, problems, verdict, notes, cap)
-    doc["fit"]["workers"] = n_workers if n_workers is not None else "executor"
+    doc["fit"]["workers"] = n_workers
     doc["timing_s"] = {"fit": res.wall, "verdict": t_verdict,
                        "total": time.perf_counter() - t_start}
     doc = _jsonable(doc)
