@@ -37,7 +37,8 @@ from .residuals import RunProblem, task
 __all__ = ["FitResult", "fit", "Z95", "FD_STEP"]
 
 Z95 = 1.959963984540054
-FD_STEP = 1e-3          # forward-difference step in the fit scale (0.1 % for a log parameter)
+FD_STEP = 1e-3          # forward-difference step in the fit scale (0.1 % of a log parameter,
+                        # 0.1 % of the bounds' span of a linear one)
 
 
 @dataclass
@@ -142,10 +143,8 @@ class _Objective:
         return self.cache[key]
 
     def steps(self, z: np.ndarray) -> np.ndarray:
-        lo = np.array([p.fit_bounds[0] for p in self.params])
         hi = np.array([p.fit_bounds[1] for p in self.params])
-        scale = np.where([p.log for p in self.params], 1.0, np.maximum(hi - lo, 1e-300))
-        h = FD_STEP * scale
+        h = np.full(len(z), FD_STEP)
         return np.where(z + h > hi, -h, h)   # step inward at an upper bound
 
     def jac(self, z: np.ndarray) -> np.ndarray:

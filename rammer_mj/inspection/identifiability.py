@@ -137,7 +137,7 @@ def _width_text(res: FitResult, j: int, sd: float) -> str:
     if p.log:
         return f"×/÷ {math.exp(Z95 * sd):.3g}" if Z95 * sd > 0.2 else \
             f"±{100 * (math.exp(Z95 * sd) - 1):.2g} %"
-    return f"±{Z95 * sd:.3g}"
+    return f"±{Z95 * sd * (p.hi - p.lo):.3g} {p.unit}".rstrip()
 
 
 def identifiability(res: FitResult, problems: list[RunProblem]) -> list[Flag]:

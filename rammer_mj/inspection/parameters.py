@@ -4,7 +4,8 @@ A fitted parameter is a configuration key (MODEL.md §5, §7) that holds a
 number; the paper's symbols (``b_D``, ``R1``, ``k_RAM``, ...) are accepted as
 aliases and resolved for the motor of the runs.  A parameter whose lower bound
 is positive is fitted in log scale (its uncertainty is then relative, and the
-optimiser cannot make it negative); one that may be 0 is fitted as it is.
+optimiser cannot make it negative); one that may be 0 is fitted as its place
+between its bounds, 0 … 1 (so every fitted coordinate is of order one).
 """
 
 from __future__ import annotations
@@ -111,7 +112,7 @@ def default_keys(kinds: Iterable[str], motors: Iterable[str]) -> list[str]:
 
 @dataclass(frozen=True)
 class FitParameter:
-    """One fitted parameter; ``log``: fitted as ln(value)."""
+    """One fitted parameter; ``log``: fitted as ln(value), else as (value − lo)/(hi − lo)."""
 
     key: str
     start: float
@@ -125,10 +126,10 @@ class FitParameter:
         return SYMBOLS.get(self.key, self.key.rsplit(".", 1)[-1])
 
     def to_fit(self, value: float) -> float:
-        return math.log(value) if self.log else value
+        return math.log(value) if self.log else (value - self.lo) / (self.hi - self.lo)
 
     def from_fit(self, z: float) -> float:
-        return math.exp(z) if self.log else z
+        return math.exp(z) if self.log else self.lo + z * (self.hi - self.lo)
 
     @property
     def fit_bounds(self) -> tuple[float, float]:
