@@ -205,3 +205,18 @@ def test_trial_measure_writes_measured_csv(tmp_path, capsys):
     assert trace.channels["q_supply"].rate == pytest.approx(100)
     # the rammer moves forward, the cap-side pressure rises off its start
     assert trace.channels["x_rammer"].y[-1] > 0.2 and trace.channels["p1"].y.max() > 1e6
+
+
+def test_noise_estimated_from_the_data():
+    from rammer_mj.inspection.problems import estimate_sigma
+    from rammer_mj.inspection.traces import Channel
+
+    rng = np.random.default_rng(1)
+    t = np.arange(0, 1.0, 1e-3)
+    smooth = 2e6 + 2e5 * np.sin(2 * np.pi * 15 * t) + 1e6 * (1 - np.exp(-t / 0.02))
+    noisy = smooth + rng.normal(0, 1.5e4, t.size)
+    # the second differences of a densely sampled signal are its noise
+    assert estimate_sigma(Channel("p1", t, noisy, "Pa", "p1")) == pytest.approx(1.5e4, rel=0.1)
+    # noise-free but quantised readings: no error below the step's Δ/√12
+    step = np.round(smooth / 2e3) * 2e3
+    assert estimate_sigma(Channel("p1", t, step, "Pa", "p1")) >= 2e3 / math.sqrt(12) * 0.999

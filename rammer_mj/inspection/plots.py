@@ -98,7 +98,9 @@ def plot_verdict(judged: dict[str, Any], title: str, width: float = 7.0,
         if np.isfinite(y):
             ax.plot([x], [y], "o", color=colour, ms=5, zorder=3)
         else:
-            ax.annotate("not rammed", (x, lo), ha="center", fontsize=7, color=RED)
+            ax.plot([x], [0.0], "x", color=RED, ms=7, mew=2, zorder=3, clip_on=False)
+            ax.annotate("not\nrammed", (x, 0.0), xytext=(0, 6), textcoords="offset points",
+                        ha="center", va="bottom", fontsize=7, color=RED)
     top = np.nanmax(np.concatenate([b[np.isfinite(b)], v[np.isfinite(v)], [hi * 0.5]]))
     ax.set_ylim(0, max(top * 1.15, lo * 2, min(hi * 1.08, 3 * top)))
     if hi > ax.get_ylim()[1]:
@@ -109,5 +111,7 @@ def plot_verdict(judged: dict[str, Any], title: str, width: float = 7.0,
     ax.set_title(title, fontsize=9)
     ax.grid(True, lw=0.4, alpha=0.5)
     ax.tick_params(labelsize=7)
-    ax.legend(loc="lower left", fontsize=7, framealpha=0.9)
+    if el.size:
+        ax.set_xlim(el.min() - 3, el.max() + 3)
+    ax.legend(loc="upper right", fontsize=7, framealpha=0.9)
     return _png(fig)
