@@ -90,8 +90,8 @@ def _candidates(res: FitResult, problems: list[RunProblem]) -> list[_Candidate]:
     out = []
     for i, prob in enumerate(problems):
         base = res.base["runs"][i].get("traces")
-        if not base:
-            continue
+        if not base or any("traces" not in col["runs"][i] for col in res.columns):
+            continue  # a trial that could not run: no sensitivity to offer
         have = {s.name: s for s in prob.signals}
         for name, y0 in base.items():
             s = have.get(name)

@@ -135,8 +135,11 @@ def task(item: tuple[RunProblem, dict[str, float], float, bool]) -> dict[str, An
     except ConfigError as err:
         return {"r": np.full(problem.n, PENALTY), "error": str(err), "dt": math.nan}
     series = result.series
-    out: dict[str, Any] = {"r": residual_of(problem, series), "error": None,
-                           "dt": float(series["t"][1] - series["t"][0])}
+    r = residual_of(problem, series)
+    if not np.all(np.isfinite(r)):  # a trial that blew up at these parameters
+        return {"r": np.full(problem.n, PENALTY), "error": "the trial's traces are not finite",
+                "dt": math.nan}
+    out: dict[str, Any] = {"r": r, "error": None, "dt": float(series["t"][1] - series["t"][0])}
     if want:
         out["traces"] = candidate_traces(problem, series)
         grid = np.arange(0.0, problem.t_end + 1e-12, 1.0 / CANDIDATE_RATE)
