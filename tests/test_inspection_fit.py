@@ -245,3 +245,33 @@ def test_inspect_command_writes_the_record(ram_run, capsys):
         assert "INCOMPLETE" in html and "INCOMPLETE" in printed
     for png in ("fit_1_ram.png", "verdict.png"):
         assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def _simulates_the_cycle() -> bool:
+    cfg = rammer_mj.load_config(overrides={"control.mode": "cycle", "solver.duration": 0.01})
+    return "outcome" in rammer_mj.run_trial(cfg).summary
+
+
+def test_a_cycle_run_fits_the_band_or_is_refused_in_words(tmp_path):
+    # With the seating cycle (MODEL.md §7) in the build, a measured cycle identifies the
+    # band's hardening k_e; without it, a cycle run is refused before any work.
+    truth = _truth(**{"control.mode": "cycle", "mechanics.elevation_deg": 30.0,
+                      "seating.engraving_stiffness": 9e5})
+    spec = {"config": "base.toml", "fit": {"parameters": ["k_e"]}, "verdict": {"elevations": []},
+            "run": [{"kind": "cycle", "file": "cycle.csv", "elevation_deg": 30.0,
+                     "sensors": "cycle.toml"}]}
+    if not _simulates_the_cycle():
+        (tmp_path / "cycle.csv").write_text("t [s],p1 [MPa]\n" + "".join(
+            f"{k * 1e-3},{1.0}\n" for k in range(30)))
+        (tmp_path / "cycle.toml").write_text("[p1]\n")
+        _base_toml(tmp_path, truth, [])
+        with pytest.raises(rammer_mj.ConfigError, match="kind = \"cycle\" needs the seating"):
+            rammer_mj.inspect(spec, base_dir=tmp_path, workers=1)
+        return
+    sensors = {**NOISY, "x_shell": {"noise": 5e-4, "resolution": 1e-4, "unit": "mm"}}
+    _record(tmp_path, "cycle", truth, sensors, offload=False)
+    _base_toml(tmp_path, truth, [k for k in TRUTH if k.startswith(("linear.", "mechanics."))])
+    doc = rammer_mj.inspect(spec, base_dir=tmp_path, workers=1)
+    p = doc["parameters"]["seating.engraving_stiffness"]
+    assert p["value"] == pytest.approx(9e5, rel=0.1)
+    assert p["ci95"][0] < 9e5 < p["ci95"][1]
