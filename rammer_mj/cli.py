@@ -165,6 +165,9 @@ def cmd_trial(args: argparse.Namespace) -> int:
     from .stability import check_timestep
 
     check_timestep(cfg)  # refuse before anything is created
+    from .inspection.cli import measure_writer
+
+    measured = measure_writer(args.measure)  # a bad sensors file, too
     if args.every < 1:
         raise ConfigError(f"--every {args.every}: use a whole number ≥ 1")
     out = check_out_dir(args.out if args.out else default_out("trial"))
@@ -175,14 +178,16 @@ def cmd_trial(args: argparse.Namespace) -> int:
         result = run_trial(cfg, engine=args.engine, progress=bar)
     finally:
         bar.close()
-    result.write(out, every=args.every, plot=not args.no_plot)
     s = result.summary
     if not args.quiet:
         print(format_summary(s))
         for w in s["warnings"]:
             print(f"  warning            {w}")
+    extra = measured(result, out, quiet=args.quiet) if measured is not None else None
+    result.write(out, every=args.every, plot=not args.no_plot, extra=extra)
+    if not args.quiet:
         print(f"  written            {out}/timeseries.csv, summary.json"
-              + ("" if args.no_plot else ", ram.png"))
+              + ("" if args.no_plot else ", ram.png") + (", measured.csv" if extra else ""))
     if args.strict and s.get("suspect"):
         print(f"rammer-mj trial: suspect result ({len(s['warnings'])} warning"
               f"{'s' if len(s['warnings']) != 1 else ''}; see summary.json); exit status "
@@ -206,6 +211,7 @@ def cmd_keys(args: argparse.Namespace) -> int:
 _PLUGINS: list[tuple[str, str]] = [
     ("rammer_mj.studies.cli", "register"),    # compare, sweep
     ("rammer_mj.staticforce", "register"),
+    ("rammer_mj.inspection.cli", "register"),
     ("viewer.cli", "register"),
 ]
 
@@ -228,6 +234,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--every", type=int, default=1, metavar="N",
                    help="write every N-th step to timeseries.csv (default 1)")
     p.add_argument("--no-plot", action="store_true", help="skip ram.png")
+    p.add_argument("--measure", metavar="SENSORS.toml",
+                   help="also write measured.csv: the trial as these sensors would read it "
+                        "(rate, noise, quantisation, lag, range; see rammer-mj inspect)")
     p.add_argument("--quiet", "-q", action="store_true", help="no summary, no progress bar")
     p.add_argument("--strict", action="store_true",
                    help=f"exit with status {EXIT_SUSPECT} when the trial is suspect (it carries "

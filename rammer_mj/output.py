@@ -277,8 +277,9 @@ _jsonable = jsonable  # the name results.py had
 
 
 def write_trial(result: TrialResult, out: str | os.PathLike, *, every: int = 1,
-                plot: bool = True) -> Path:
-    """A trial's folder: timeseries.csv, summary.json and (``plot``) ram.png, as a whole."""
+                plot: bool = True, extra: dict[str, str | bytes] | None = None) -> Path:
+    """A trial's folder: timeseries.csv, summary.json, (``plot``) ram.png and ``extra``
+    (e.g. ``trial --measure``'s measured.csv), as a whole."""
     files: dict[str, str | bytes] = {
         "timeseries.csv": timeseries_csv(result.series, every),
         "summary.json": json.dumps(jsonable(result.summary), indent=2) + "\n",
@@ -287,4 +288,5 @@ def write_trial(result: TrialResult, out: str | os.PathLike, *, every: int = 1,
         from .plots import plot_ram  # matplotlib only when asked for
 
         files["ram.png"] = plot_ram(result)
+    files.update(extra or {})
     return write_files(out, files, kind="trial")

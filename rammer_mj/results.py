@@ -96,13 +96,15 @@ class TrialResult:
     def rammed(self) -> bool:
         return bool(self.summary["rammed"])
 
-    def write(self, out: str | Path, *, every: int = 1, plot: bool = True) -> Path:
-        """Write timeseries.csv, summary.json and ram.png as the whole folder ``out``.
+    def write(self, out: str | Path, *, every: int = 1, plot: bool = True,
+              extra: dict[str, str | bytes] | None = None) -> Path:
+        """Write timeseries.csv, summary.json, ram.png (and ``extra`` files) as the whole
+        folder ``out``.
 
         Everything is rendered in memory first, then written atomically, an
         earlier trial's folder replaced as a whole (see :mod:`rammer_mj.output`).
         """
-        return write_trial(self, out, every=every, plot=plot)
+        return write_trial(self, out, every=every, plot=plot, extra=extra)
 
 
 # A linkage compressed further than this is no flexible linkage but a rammer
