@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import ctypes
 import errno
+import fnmatch
 import json
 import math
 import os
@@ -53,6 +54,7 @@ OUTPUTS: dict[str, tuple[str, ...]] = {
     "trial": ("timeseries.csv", "summary.json", "ram.png", "measured.csv"),
     "compare": ("compare.csv", "compare.json", "compare.png"),
     "static-force": ("static_force.csv", "static_force.png"),
+    "inspect": ("inspection.json", "fitted.toml", "report.html", "verdict.png", "fit_*.png"),
 }
 
 
@@ -83,7 +85,8 @@ def _foreign(out: Path, kind: str | None, names: tuple[str, ...] = ()) -> list[s
         path = out / entry
         if entry.startswith(".") and entry.endswith(".tmp"):
             continue  # a temporary file of an interrupted write: ours, replaced too
-        if entry not in allowed or path.is_symlink() or not path.is_file():
+        known = any(fnmatch.fnmatchcase(entry, pattern) for pattern in allowed)
+        if not known or path.is_symlink() or not path.is_file():
             bad.append(entry + ("/" if path.is_dir() else ""))
     return bad
 

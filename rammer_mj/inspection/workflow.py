@@ -39,6 +39,10 @@ _SHELL_KEYS = ("mechanics.linkage_stiffness", "mechanics.linkage_damping", "mech
 
 # make_result's plausibility warnings that mean nothing off load (no shell, linkage off)
 _OFFLOAD_NOISE = ("the linkage compressed", "the rammer reached its front stop")
+# a fitted run is simulated over the measured span only (residuals.config_for), so its
+# trial ends on solver.duration by design
+_SPAN_NOISE = ("the ram did not reach the end position within solver.duration",
+               "the cycle did not complete within solver.duration")
 
 
 def _where(insp: Inspection) -> str:
@@ -180,9 +184,9 @@ def inspect(inspection: str | Path | Mapping[str, Any], out: str | Path | None =
     say = progress or (lambda _msg: None)
     insp = load_inspection(inspection, base_dir)
     if out is not None:
-        from ..results import check_out_dir
+        from ..output import check_out_dir
 
-        out = check_out_dir(out)
+        out = check_out_dir(out, kind="inspect")
     _check_cycle(insp)
     est = stage1(insp)
     params, notes = make_parameters(insp, est)
@@ -211,9 +215,9 @@ def inspect(inspection: str | Path | Mapping[str, Any], out: str | Path | None =
         files = _render(insp, doc, res, problems)
         doc["outputs"] = sorted(files) + [INSPECTION_JSON]
         files[INSPECTION_JSON] = json.dumps(doc, indent=2, ensure_ascii=False) + "\n"
-        from ..results import write_files
+        from ..output import write_files
 
-        write_files(out, files)
+        write_files(out, files, kind="inspect")
     return doc
 
 
@@ -255,6 +259,8 @@ def _document(insp: Inspection, est, params, res: FitResult, flags, problems, ve
         for w in (o.get("summary") or {}).get("warnings") or []:
             if prob.kind == "offload" and w.startswith(_OFFLOAD_NOISE):
                 continue  # make_result judges an off-load run as a ram: no shell, no linkage
+            if w.startswith(_SPAN_NOISE):
+                continue
             warnings.append(f"run '{prob.name}' fitted: {w}")
     warnings += verdict["warnings"]
     cr = res.correlation
