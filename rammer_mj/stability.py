@@ -15,6 +15,14 @@ Three checks, each with a message naming the key and the largest step allowed:
 4. The engaged linkage needs at least 8 steps a half-period: its kink (the
    clearance closing) lands inside a step, and a stiff linkage passes eq. 16
    long before it is resolved (k = 1e9 N/m: 3 steps, 25 % error).
+5. The coupled step itself (:mod:`rammer_mj.coupled_step`): the simulation is a
+   partitioned scheme — the circuit's RK4 on the predicted drive path beside
+   MuJoCo's RK4 step with the constraints — whose stability region is smaller
+   than RK4's on the whole system where a hydraulic spring S²/C acts on a small
+   mass or rotor inertia (a 0.35 m piston, a large rotary displacement, a rotor
+   of 1e-10 kg·m²: checks 1–2 pass them at 0.1 ms and the trial diverges).  Its
+   step map is linearised (MuJoCo's step by finite differences, the chambers at
+   the operating points a cycle passes through) and must have spectral radius ≤ 1.
 
 Between 8 and 30 steps a half-period the ram runs with a warning: a few per
 cent less accurate (k = 1e8 N/m at 0.1 ms: 10 steps, 2 %).
@@ -33,6 +41,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .config import AUTO, Config, ConfigError
+from .coupled_step import CoupledStep
 
 __all__ = ["StepLimits", "auto_timestep", "check_timestep", "linearised_system",
            "resolve_timestep", "step_limits"]
@@ -62,13 +71,16 @@ class StepLimits:
     dt_pulsation_s: float      # 1/(20 f_p)
     dt_contact_s: float        # half-period of the engaged linkage / 8 (refused beyond)
     dt_contact_good_s: float   # half-period / 30 (a warning beyond)
+    dt_coupled_s: float        # the coupled step's stability (check 5), up to the others
     dt_auto_s: float           # what solver.timestep = "auto" takes (see auto_timestep)
     warnings: tuple[str, ...] = field(default=())
+    coupled_binding: str = ""  # the operating point that sets dt_coupled_s, if it binds
 
     @property
     def dt_max_s(self) -> float:
         """The largest step that is not refused."""
-        return min(self.dt_eq16_s, self.dt_rk4_s, self.dt_pulsation_s, self.dt_contact_s)
+        return min(self.dt_eq16_s, self.dt_rk4_s, self.dt_pulsation_s, self.dt_contact_s,
+                   self.dt_coupled_s)
 
     # The names before units were spelt out (kept for callers of the public API).
     f_max = property(lambda self: self.f_max_hz)
@@ -77,6 +89,7 @@ class StepLimits:
     dt_pulsation = property(lambda self: self.dt_pulsation_s)
     dt_contact = property(lambda self: self.dt_contact_s)
     dt_contact_good = property(lambda self: self.dt_contact_good_s)
+    dt_coupled = property(lambda self: self.dt_coupled_s)
     dt_max = property(lambda self: self.dt_max_s)
 
     def __repr__(self) -> str:
@@ -85,7 +98,9 @@ class StepLimits:
         return (f"StepLimits(f_max {self.f_max_hz:.4g} Hz; Δt ≤ {ms(self.dt_eq16_s)} (eq. 16), "
                 f"{ms(self.dt_rk4_s)} (RK4), {ms(self.dt_pulsation_s)} (pulsation), "
                 f"{ms(self.dt_contact_s)} (linkage; ≤ {ms(self.dt_contact_good_s)} without a "
-                f"warning); auto {ms(self.dt_auto_s)}"
+                f"warning), {ms(self.dt_coupled_s)} (coupled step"
+                + (f", at {self.coupled_binding}" if self.coupled_binding else "")
+                + f"); auto {ms(self.dt_auto_s)}"
                 + (f"; {len(self.warnings)} warning(s)" if self.warnings else "") + ")")
 
 
@@ -184,9 +199,21 @@ def step_limits(cfg: Config) -> StepLimits:
     dt_contact, dt_good = half / MIN_STEPS_PER_CONTACT, half / STEPS_PER_CONTACT
     c_link = cfg["mechanics.linkage_damping"]
     tau_damp = 1.0 / (c_link * (1 / m_r + 1 / m_s)) if c_link > 0 else math.inf
-    dt_auto = _auto_step(dt16, dt_rk4, f_p, amp, half, tau_damp)
-    warnings = []
+    # 5. the coupled step, searched below every other limit (one evaluation if it does not
+    # bind there), and at the step asked for
+    coupled = CoupledStep(cfg)
+    dt_coupled = coupled.largest_stable(min(dt16, dt_rk4, dt_pulse, dt_contact))
     dt = cfg["solver.timestep"]
+    if dt != AUTO and dt < dt_coupled and not coupled.stable(dt):
+        dt_coupled = coupled.largest_stable(dt)
+    binding = ""
+    if dt_coupled < min(dt16, dt_rk4, dt_pulse, dt_contact):
+        radii = coupled.radii(dt_coupled * 1.03)
+        binding = coupled.points[int(np.argmax(radii))].label
+    dt_auto = _auto_step(dt16, dt_rk4, f_p, amp, half, tau_damp, dt_coupled)
+    if not coupled.stable(dt_auto):
+        dt_auto = _round_down(AUTO_MARGIN * coupled.largest_stable(dt_auto))
+    warnings = []
     if dt == AUTO:
         dt = dt_auto
     if dt_good < dt <= dt_contact:
@@ -195,15 +222,16 @@ def step_limits(cfg: Config) -> StepLimits:
             f"{half * 1e3:.3g} ms) in only {half / dt:.0f} steps; expect errors of a few %; "
             f"solver.timestep ≤ {dt_good:.2g} s resolves it")
     return StepLimits(float(f_max), float(dt16), float(dt_rk4), float(dt_pulse),
-                      float(dt_contact), float(dt_good), float(dt_auto), tuple(warnings))
+                      float(dt_contact), float(dt_good), float(dt_coupled), float(dt_auto),
+                      tuple(warnings), binding)
 
 
 def _auto_step(dt16: float, dt_rk4: float, f_p: float, amp: float, half: float,
-               tau_damp: float) -> float:
+               tau_damp: float, dt_coupled: float) -> float:
     """The step "auto" takes: the smallest of the limits below, to two significant digits down.
 
-    - AUTO_MARGIN of the eq. 16 and RK4 limits: the linearisation is taken at the stiffest
-      state, but it is a linearisation;
+    - AUTO_MARGIN of the eq. 16, RK4 and coupled-step limits: the linearisation is taken at
+      the stiffest states, but it is a linearisation;
     - AUTO_STEPS_PER_CONTACT steps a half-period of the engaged linkage (twice what runs
       without a warning: at 30 a very stiff linkage's end velocity is 0.5 % off);
     - AUTO_STEPS_PER_DAMPING steps of the linkage damper's time constant m/c_RAM (the
@@ -213,14 +241,19 @@ def _auto_step(dt16: float, dt_rk4: float, f_p: float, amp: float, half: float,
     - AUTO_STEP_MAX, where the accuracy benchmark shows the error negligible.
     """
     limits = [AUTO_STEP_MAX, AUTO_MARGIN * dt16, AUTO_MARGIN * dt_rk4,
+              AUTO_MARGIN * dt_coupled,
               half / AUTO_STEPS_PER_CONTACT, tau_damp / AUTO_STEPS_PER_DAMPING]
     if f_p > 0 and amp > 0:
         limits.append(1.0 / (AUTO_STEPS_PER_PULSATION * f_p))
-    dt = min(limits)
+    return _round_down(min(limits))
+
+
+def _round_down(dt: float) -> float:
+    """To two significant digits, down: 3.364e-4 -> 3.3e-4."""
     if not (dt > 0 and math.isfinite(dt)):
         return dt
     exp = math.floor(math.log10(dt)) - 1
-    return float(f"{math.floor(dt / 10.0**exp + 1e-9)}e{exp}")   # 3.364e-4 -> 3.3e-4
+    return float(f"{math.floor(dt / 10.0**exp + 1e-9)}e{exp}")
 
 
 def auto_timestep(cfg: Config) -> float:
@@ -276,4 +309,10 @@ def check_timestep(cfg: Config) -> StepLimits:
             f"({MIN_STEPS_PER_CONTACT * lim.dt_contact * 1e3:.3g} ms half-period, "
             f"mechanics.linkage_stiffness = {cfg['mechanics.linkage_stiffness']:g} N/m); "
             f"use solver.timestep ≤ {lim.dt_contact:.3g} s", "solver.timestep")
+    if dt > lim.dt_coupled:
+        raise ConfigError(
+            f"config: solver.timestep = {dt:g} s makes the coupled hydraulic-mechanical step "
+            f"unstable (the chambers' hydraulic spring against the drive's mass or rotor "
+            f"inertia, at {lim.coupled_binding or 'an operating point'}); use "
+            f"solver.timestep ≤ {_round_down(lim.dt_coupled):.3g} s", "solver.timestep")
     return lim

@@ -132,12 +132,14 @@ def test_auto_is_the_largest_step_the_checks_allow_with_a_margin(over):
 def test_auto_reaches_the_engines_as_a_number_and_every_output_says_it_was_auto(tmp_path):
     cfg = load_config(overrides={"solver.timestep": "auto", "solver.duration": 0.3})
     assert cfg["solver.timestep"] == "auto" and cfg.timestep_auto
+    dt = auto_timestep(cfg)
+    assert 3e-4 <= dt <= 3.5e-4          # the default linear ram: about 3.3 times the paper's
     for engine in ("mujoco", "reference"):
         r = run_trial(cfg, engine=engine)
-        assert r.config["solver.timestep"] == 3.3e-4 and r.config.timestep_auto
-        assert r.summary["config"]["solver"]["timestep"] == 3.3e-4
+        assert r.config["solver.timestep"] == dt and r.config.timestep_auto
+        assert r.summary["config"]["solver"]["timestep"] == dt
         assert r.summary["config"]["solver"]["timestep_auto"] is True
-        assert r["t"][1] == pytest.approx(3.3e-4)
+        assert r["t"][1] == pytest.approx(dt)
     # a resolved configuration changed anew resolves anew (the rotary motor takes 3.5e-4)
     resolved = resolve_timestep(cfg)
     assert resolved.replace({"motor": "rotary"})["solver.timestep"] == "auto"

@@ -134,6 +134,11 @@ def test_dask_local_on_the_command_line_matches_the_process_pool(tmp_path):
     assert main([*common, "--dask", "local", "--out", str(tmp_path / "dask")]) == 0
     assert main([*common, "--out", str(tmp_path / "pool")]) == 0
     dask_rows = sw.read_rows(tmp_path / "dask" / "results.csv")
-    assert [r["timestep"] for r in dask_rows] == [3.3e-4, 3.5e-4] * 3
+    # the sweep took the "auto" step of each trial (a row records it)
+    from rammer_mj.stability import auto_timestep
+    auto = [auto_timestep(rammer_mj.load_config(overrides={
+        "mechanics.elevation_deg": r["mechanics.elevation_deg"], "motor": r["motor"],
+        "solver.duration": 0.1, "solver.timestep": "auto"})) for r in dask_rows]
+    assert [r["timestep"] for r in dask_rows] == auto and all(1e-4 < dt <= 3.5e-4 for dt in auto)
     assert (tmp_path / "dask" / "results.csv").read_bytes() == \
         (tmp_path / "pool" / "results.csv").read_bytes()

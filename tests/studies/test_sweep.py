@@ -93,14 +93,17 @@ def test_the_step_is_auto_unless_the_user_sets_it():
     cfg = rammer_mj.load_config(overrides=SHORT)
     g = {"mechanics.elevation_deg": [0.0], "motor": ["linear", "rotary"]}
     auto = sw.sweep(cfg, g, workers=1, progress=False)
-    assert [r["timestep"] for r in auto] == [3.3e-4, 3.5e-4]
+    from rammer_mj.stability import auto_timestep
+    dt_lin, dt_rot = (auto_timestep(cfg.replace({"motor": m, "solver.timestep": "auto"}))
+                      for m in ("linear", "rotary"))
+    assert [r["timestep"] for r in auto] == [dt_lin, dt_rot]
     given = sw.sweep(cfg.replace({"solver.timestep": 1e-4}), g, workers=1, progress=False)
     assert [r["timestep"] for r in given] == [1e-4, 1e-4]
     kept = sw.sweep(cfg, g, workers=1, progress=False, timestep_auto=False)
     assert [r["timestep"] for r in kept] == [1e-4, 1e-4]
     varied = sw.sweep(cfg, {"solver.timestep": "1e-4,auto"}, workers=1, progress=False)
     assert [r["solver.timestep"] for r in varied] == [1e-4, "auto"]
-    assert [r["timestep"] for r in varied] == [1e-4, 3.3e-4]
+    assert [r["timestep"] for r in varied] == [1e-4, dt_lin]
 
 
 def test_what_follows_from_a_varied_key_follows_it_in_each_trial():
