@@ -2,7 +2,10 @@
 
 A sweep returns a :class:`Table` whatever is installed: a list of row dicts
 (one per trial, in index order) that knows its columns and turns itself into
-a pandas DataFrame on request (:meth:`Table.to_pandas`, or ``as_frame=True``).
+a pandas DataFrame on request (:meth:`Table.to_pandas`, or ``as_frame=True``),
+and gives the reliability figures: the shares that fell back and were not rammed,
+with their Wilson intervals, over the whole study and per group
+(:meth:`Table.shares`).
 """
 
 from __future__ import annotations
@@ -13,6 +16,7 @@ from typing import Any
 
 from ..config import Config, ConfigError, load_config
 from .design import MonteCarloSamples, grid
+from .stats import Share, groups, outcome_shares
 from .study import Study, with_auto_step
 from .vary import key_of
 
@@ -39,6 +43,18 @@ class Table(list):
     def column(self, name: str) -> list[Any]:
         """One column's values, in trial order."""
         return [r.get(name) for r in self]
+
+    def shares(self, by: Sequence[str] | None = None) -> dict[Any, dict[str, Share]]:
+        """The shares of trials that ``fell back`` and were ``not rammed`` (MODEL.md §7d),
+        each a :class:`~rammer_mj.studies.stats.Share` (k, n, 95 % Wilson interval lo–hi).
+
+        ``by=None``: ``{"fell back": Share, "not rammed": Share}`` over the whole study.
+        ``by=["motor"]`` (any columns): ``{("linear",): {...}, ("rotary",): {...}}``, one
+        entry per group, as the printed report gives them.
+        """
+        if by is None:
+            return outcome_shares(self)
+        return {g: outcome_shares(rows) for g, rows in groups(self, list(by)).items()}
 
 
 def _study(base: Config, grid_or_samples) -> Study:
@@ -81,8 +97,9 @@ def sweep(config: Config | Mapping[str, Any] | None = None,
     ``timestep_auto=False`` keeps the configuration's step); each row's
     ``timestep`` column is the step it used.
 
-    Returns a :class:`Table` (a list of row dicts in index order);
-    ``as_frame=True`` returns a pandas DataFrame instead.
+    Returns a :class:`Table` (a list of row dicts in index order; ``table.shares()``
+    and ``table.shares(by=["motor"])`` the shares that fell back and were not rammed,
+    with Wilson intervals); ``as_frame=True`` returns a pandas DataFrame instead.
     """
     if isinstance(config, Config) or config is None:
         base = config if config is not None else load_config()

@@ -3,10 +3,12 @@
 A grid: the shell velocity at the end position (Table 1's band of the round
 studied shaded), the time to ram (from 0) and the steady pressures p1, p2
 (with the source pressure they climb toward) against the first numeric varied
-key, one colour per group of the other varied keys (motor, friction, …).
+key, one colour per group of the other varied keys (motor, friction, …); a
+trial whose shell fell back out of the cone is ringed in red at its end
+velocity, one not rammed is a red cross at 0.
 A Monte Carlo study: histograms of the same three, one colour per value of a
-varied word (the motor), and the shares outside Table 1 with their Wilson
-intervals in the title.
+varied word (the motor), and the shares that fell back, were not rammed and lie
+outside Table 1, with their Wilson intervals, in the title.
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ from typing import Any
 from ..config import param
 from ..table1 import band
 from .labels import axis_label, column_label, name, value_text
-from .stats import OUTSIDE, share
+from .stats import OUTSIDE, outcome_shares, share
 from .study import Study
 
 __all__ = ["plot_study", "study_figure"]
@@ -105,6 +107,7 @@ def _plot_grid(study: Study, rows: Sequence[Mapping[str, Any]]) -> bytes:
     lo_out, hi_out = _band(ax_v, kind)
     failed_x: list[float] = []
     not_rammed_x: list[float] = []
+    fell_back: list[tuple[float, float]] = []
     style = "o" if categorical else "o-"     # no lines between categories
     ms = 7 if categorical else 4
     for g, grows in enumerate(groups.values()):
@@ -130,6 +133,11 @@ def _plot_grid(study: Study, rows: Sequence[Mapping[str, Any]]) -> bytes:
                 failed_x.append(x)
             elif not r.get("rammed"):
                 not_rammed_x.append(x)
+            elif r.get("outcome") == "fell back":
+                fell_back.append((x, r["v_shell_end"]))
+    if fell_back:
+        ax_v.plot(*zip(*fell_back, strict=True), "o", mfc="none", color="tab:red", ms=11,
+                  mew=1.6, label="fell back out of the cone")
     if not_rammed_x:
         ax_v.plot(not_rammed_x, [0.0] * len(not_rammed_x), "x", color="tab:red", ms=7, mew=2,
                   label="not rammed")
@@ -207,6 +215,9 @@ def _plot_monte_carlo(study: Study, rows: Sequence[Mapping[str, Any]]) -> bytes:
     over = ", ".join(name(k) for k in study.keys)
     title = (f"Monte Carlo over {over}: {len(rows)} samples ({how}, seed {seed})\n"
              f"outside Table 1 (below, above or not rammed): {out.text()}")
+    for o, sh in outcome_shares(rows).items():
+        if sh.n:
+            title += f"\n{o}: {sh.text()}"
     if marg.k:
         title += f"\nmarginal (inside some sources' limits only): {marg.text()}"
     ax_v.set_title(title, fontsize=9)

@@ -3,8 +3,10 @@
 Both motors over eight elevations are sixteen different rams; pooling them
 ("1.733 ± 0.193 m/s") hides both motors' trends.  The summary is per group of
 the varied words and the keys other than the first numeric one (motor ×
-friction × …), with the range over the swept key; a Monte Carlo study adds the
-shares outside Table 1 with their Wilson intervals, per group too.
+friction × …), with the range over the swept key and the counts of each outcome
+(seated, fell back, not rammed: MODEL.md §7d); a Monte Carlo study adds the
+shares that fell back, were not rammed and lie outside Table 1, each with its
+Wilson interval, per group too.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ from typing import Any
 
 from ..config import param
 from .labels import name, value_text
-from .stats import OUTSIDE, group_summary, groups, share
+from .stats import FAILURES, OUTSIDE, group_summary, groups, share
 from .study import Study
 
 __all__ = ["group_keys", "print_report", "report_lines", "table_lines"]
@@ -29,17 +31,20 @@ def _cell(v: Any) -> str:
 
 
 def table_lines(rows: Sequence[Mapping[str, Any]], keys: Sequence[str]) -> list[str]:
-    """One line per trial: its inputs, verdict, time, velocity, peak p1, and any error."""
-    heads = ["#", *keys, "verdict", "t_ram [s]", "v_end [m/s]", "p1 max [MPa]", "note"]
+    """One line per trial: its inputs, verdict, outcome, time, velocity, seating depth, peak
+    p1, and any error or warning."""
+    heads = ["#", *keys, "verdict", "outcome", "t_ram [s]", "v_end [m/s]", "s_max [mm]",
+             "p1 max [MPa]", "note"]
     body = []
     for r in rows:
         cells = [str(r["index"]), *(_cell(r.get(k)) for k in keys)]
         if r.get("error"):
-            cells += ["-", "-", "-", "-", "failed: " + r["error"][:70]]
+            cells += ["-", "-", "-", "-", "-", "-", "failed: " + r["error"][:70]]
         else:
-            cells += [r.get("verdict") or "",
+            cells += [r.get("verdict") or "", r.get("outcome") or "-",
                       f"{r['t_ram']:.3f}" if r.get("t_ram") is not None else "-",
                       f"{r['v_shell_end']:.3f}" if r.get("v_shell_end") is not None else "-",
+                      f"{r['s_max'] * 1e3:.1f}" if r.get("s_max") is not None else "-",
                       f"{r['p1_max'] / 1e6:.2f}" if r.get("p1_max") is not None else "-",
                       "warnings: " + r["warnings"][:60] if r.get("warnings") else ""]
         body.append(cells)
@@ -80,6 +85,9 @@ def report_lines(study: Study, rows: Sequence[Mapping[str, Any]]) -> list[str]:
         s = group_summary(grows)
         head = ", ".join(value_text(k, v) for k, v in zip(gkeys, g, strict=True)) or "all trials"
         verdicts = ", ".join(f"{v} {c}" for v, c in sorted(s["verdicts"].items())) or "none"
+        if s["outcomes"]:
+            verdicts += "; outcomes " + ", ".join(f"{o} {s['outcomes'][o]}" for o in
+                                                  ("seated", *FAILURES) if o in s["outcomes"])
         extra = []
         if s["failed"]:
             extra.append(f"{s['failed']} failed")
@@ -97,6 +105,10 @@ def report_lines(study: Study, rows: Sequence[Mapping[str, Any]]) -> list[str]:
                         f"{v['min']:.3f}, max {v['max']:.3f}) over {s['rammed']} rammed trials")
             out.append(line)
         if study.mode == "monte-carlo":
+            for o in FAILURES:
+                sh = s["shares"][o]
+                out.append(f"    {o:<16s} " + (sh.text() if sh.n else
+                                                "n/a (control.mode = ram: no outcome)"))
             out.append("    outside Table 1  " + share(
                 grows, lambda r: r.get("verdict") in OUTSIDE).text()
                 + "; below, above or not rammed")

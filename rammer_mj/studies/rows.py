@@ -26,19 +26,26 @@ from pathlib import Path
 from typing import Any
 
 from ..config import PARAMS, param
+from ..outcome import OUTCOMES
 from ..table1 import VERDICTS
 
 __all__ = ["ROW_TAIL", "SUMMARY_COLUMNS", "ReadResult", "csv_line", "input_cell",
            "parquet_bytes", "read_results", "read_rows", "row_columns", "table_csv"]
 
-# The summary keys of a trial that become columns (results.make_result, less "config"
-# and "warnings"), with their types.
+# The summary keys of a trial that become columns (results.make_result, less "config",
+# "warnings" and "table1_band"), with their types: the paper's ram, then the cycle's
+# (MODEL.md §7d; empty where they do not apply, e.g. in ram mode).
 _SUMMARY_TYPES: dict[str, str] = {
     "engine": "str", "motor": "str", "rammed": "bool", "reason": "str", "verdict": "str",
     "t_ram": "float", "v_shell_end": "float", "v_rammer_end": "float", "t_engage": "float",
     "p1_max": "float", "p2_max": "float", "p1_mean_steady": "float", "p2_mean_steady": "float",
     "q_supply_mean": "float", "v_shell_max": "float", "cavitation": "bool", "t_end": "float",
     "steps": "int",
+    "outcome": "str", "outcome_detail": "str", "s_max": "float", "f_band_max": "float",
+    "f_retention": "float", "retention_margin": "float", "t_reverse": "float",
+    "reverse_cause": "str", "f_held": "float", "cycle_time": "float", "oil_cycle": "float",
+    "p1_max_cycle": "float", "p2_max_cycle": "float", "f_link_max": "float",
+    "engaged_at_end": "bool", "gap_at_end": "float", "suspect": "bool",
 }
 SUMMARY_COLUMNS = tuple(_SUMMARY_TYPES)
 # After the summary: the step used [s], the warnings (joined by " | "), the error.
@@ -48,9 +55,19 @@ _TYPES = {**_SUMMARY_TYPES, "index": "int", "timestep": "float", "warnings": "st
 # Cells a normal (not failed) row must have; the rest may be empty (e.g. t_ram unrammed).
 _REQUIRED = ("engine", "motor", "rammed", "reason", "verdict", "p1_max", "p2_max",
              "p1_mean_steady", "p2_mean_steady", "q_supply_mean", "v_shell_max", "cavitation",
-             "t_end", "steps", "timestep")
+             "t_end", "steps", "timestep", "oil_cycle", "p1_max_cycle", "p2_max_cycle",
+             "f_link_max", "suspect")
+# How a trial can end (simulation.py and reference/, CYCLE.md): a ram's ends, a cycle's.
+REASONS = ("end position reached", "fell back", "stroke stop", "stalled", "duration exceeded",
+           "cycle complete")
+REVERSE_CAUSES = ("pressure switch", "position switch", "timeout")
 _WORDS = {"engine": ("mujoco", "reference"), "verdict": VERDICTS,
-          "motor": param("motor").choices}
+          "motor": param("motor").choices, "reason": REASONS, "outcome": OUTCOMES,
+          "reverse_cause": REVERSE_CAUSES}
+# Figures that cannot be negative: a depth, a peak of a force that starts at 0, a time.
+# (Not oil_cycle: a surging source can take oil back.)
+_NON_NEGATIVE = ("s_max", "f_band_max", "f_retention", "retention_margin", "cycle_time",
+                 "gap_at_end", "t_reverse")
 _PARAM = {p.key: p for p in PARAMS}
 
 
@@ -165,6 +182,31 @@ def _consistent(row: Mapping[str, Any], inputs: set[str]) -> None:
         raise BadCell(f"'rammed' is False beside verdict {row.get('verdict')!r}")
     if "steps" in row and row["steps"] is not None and row["steps"] < 1:
         raise BadCell(f"'steps' is {row['steps']}")
+    _consistent_cycle(row)
+
+
+def _consistent_cycle(row: Mapping[str, Any]) -> None:
+    """The cycle's cells (MODEL.md §7d) agree with each other and with the ram's."""
+    for c in _NON_NEGATIVE:
+        if row.get(c) is not None and row[c] < 0:
+            raise BadCell(f"{c!r} is {row[c]!r}, below 0")
+    if "suspect" in row and row["suspect"] is not None and \
+            row["suspect"] != bool(row.get("warnings")):
+        raise BadCell(f"'suspect' is {row['suspect']} beside "
+                      f"{'warnings' if row.get('warnings') else 'no warnings'}")
+    outcome = row.get("outcome")
+    if outcome is not None and "rammed" in row:
+        if (outcome == "not rammed") == bool(row["rammed"]):
+            raise BadCell(f"'outcome' is {outcome!r} beside rammed={row['rammed']}")
+        if row["rammed"] and (row.get("s_max") is None or row.get("f_retention") is None):
+            raise BadCell(f"'outcome' is {outcome!r} without a seating depth and retention")
+    if (row.get("t_reverse") is None) != (row.get("reverse_cause") is None) \
+            and "t_reverse" in row and "reverse_cause" in row:
+        raise BadCell("'t_reverse' and 'reverse_cause' are not both filled in or both empty")
+    if row.get("cycle_time") is not None and row.get("reason") not in (None, "cycle complete"):
+        raise BadCell(f"a 'cycle_time' beside reason {row.get('reason')!r}")
+    if row.get("rammed") and "engaged_at_end" in row and row["engaged_at_end"] is None:
+        raise BadCell("'rammed' is True without 'engaged_at_end'")
 
 
 @dataclass

@@ -13,10 +13,13 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["Share", "group_summary", "groups", "outside_share", "share", "wilson_interval"]
+__all__ = ["FAILURES", "Share", "group_summary", "groups", "outcome_share", "outcome_shares",
+           "outside_share", "share", "wilson_interval"]
 
 # Below/above Table 1 or not rammed: outside the recommendation of every source.
 OUTSIDE = ("below", "above", "not rammed")
+# The cycle's outcomes (MODEL.md §7d) a designer needs the rate of: the reliability figures.
+FAILURES = ("fell back", "not rammed")
 
 
 def wilson_interval(k: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
@@ -56,6 +59,18 @@ def share(rows: Sequence[Mapping[str, Any]], pred) -> Share:
     return Share(k, len(ok), *wilson_interval(k, len(ok)))
 
 
+def outcome_share(rows: Sequence[Mapping[str, Any]], outcome: str) -> Share:
+    """The share of trials that ended ``outcome`` among those with an outcome (no error; a
+    trial run with ``control.mode = "ram"`` has none, so a ram-mode study gives 0 of 0)."""
+    return share([r for r in rows if r.get("outcome") is not None],
+                 lambda r: r.get("outcome") == outcome)
+
+
+def outcome_shares(rows: Sequence[Mapping[str, Any]]) -> dict[str, Share]:
+    """``{"fell back": Share, "not rammed": Share}`` (:data:`FAILURES`)."""
+    return {o: outcome_share(rows, o) for o in FAILURES}
+
+
 def outside_share(rows: Sequence[Mapping[str, Any]]) -> tuple[int, int, tuple[float, float]]:
     """Trials outside Table 1 (below, above or not rammed) among those without an error."""
     s = share(rows, lambda r: r.get("verdict") in OUTSIDE)
@@ -79,15 +94,21 @@ def _stats(xs: list[float]) -> dict[str, float]:
 
 
 def group_summary(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
-    """One group's figures: counts of verdicts, and the end velocity, time to ram and peak
-    p1 over the rammed trials."""
+    """One group's figures: counts of verdicts and of outcomes, the shares that fell back
+    and were not rammed (:func:`outcome_shares`), and the end velocity, time to ram and
+    peak p1 over the rammed trials."""
     ok = [r for r in rows if not r.get("error")]
     rammed = [r for r in ok if r.get("rammed")]
     verdicts: dict[str, int] = {}
     for r in ok:
         verdicts[r.get("verdict")] = verdicts.get(r.get("verdict"), 0) + 1
+    outcomes: dict[str, int] = {}
+    for r in ok:
+        if r.get("outcome") is not None:
+            outcomes[r["outcome"]] = outcomes.get(r["outcome"], 0) + 1
     out: dict[str, Any] = {"n": len(rows), "failed": len(rows) - len(ok), "rammed": len(rammed),
-                           "verdicts": verdicts,
+                           "verdicts": verdicts, "outcomes": outcomes,
+                           "shares": outcome_shares(rows),
                            "warned": sum(1 for r in ok if r.get("warnings"))}
     for col in ("v_shell_end", "t_ram"):
         xs = [float(r[col]) for r in rammed if r.get(col) is not None]
