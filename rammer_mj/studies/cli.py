@@ -1,4 +1,4 @@
-"""The study commands: ``rammer-mj sweep`` and ``rammer-mj compare``.
+"""The study commands: ``rammer-mj sweep``, ``compare`` (``seating-map``: :mod:`.map_cli`).
 
 Conventions of every command: a bad input is one line naming the key and the
 fix, exit status 2, nothing written; people's units on screen.  A sweep exits
@@ -270,6 +270,9 @@ def _register_sweep(subparsers) -> None:
 
 
 def register(subparsers) -> None:
-    """Add ``rammer-mj compare`` and ``rammer-mj sweep`` to the command line."""
+    """Add ``rammer-mj compare``, ``sweep`` and ``seating-map`` to the command line."""
+    from .map_cli import register as register_map
+
     _register_compare(subparsers)
     _register_sweep(subparsers)
+    register_map(subparsers)

@@ -137,6 +137,7 @@ def run_study(study: Study, executor=None, out: str | Path | None = None, *,
               workers: int | None = None, resume: bool = False, progress: bool | None = None,
               plot: bool = True, on_start: Callable[[int, int], None] | None = None,
               on_note: Callable[[str], None] | None = None, pool: Pool | None = None,
+              plot_file: tuple[str, Callable[[Study, list], bytes]] | None = None,
               ) -> list[dict[str, Any]]:
     """Run the missing trials of ``study``; return all its rows in index order.
 
@@ -144,7 +145,8 @@ def run_study(study: Study, executor=None, out: str | Path | None = None, *,
     the trials missing there.  ``on_start(n_done, n_todo)`` is called once the
     folder is read; ``on_note(line)`` with each thing found and done (a
     dropped row, a rewritten study.json).  Ctrl-C raises
-    :class:`StudyInterrupted` with the count of rows saved.
+    :class:`StudyInterrupted` with the count of rows saved.  ``plot_file = (name,
+    fn(study, rows) -> PNG bytes)`` draws another plot than sweep.png (the seating map).
     """
     from .store import Store
 
@@ -174,7 +176,8 @@ def run_study(study: Study, executor=None, out: str | Path | None = None, *,
         if store is not None:
             from .plot_sweep import plot_study
 
-            store.finish(rows, (lambda: plot_study(study, rows)) if plot else None)
+            name, draw = plot_file if plot_file is not None else ("sweep.png", plot_study)
+            store.finish(rows, (lambda: draw(study, rows)) if plot else None, name)
         return rows
     finally:
         if store is not None:
