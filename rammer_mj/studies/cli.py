@@ -177,7 +177,8 @@ def cmd_sweep(args) -> int:
 def cmd_compare(args: argparse.Namespace) -> int:
     from ..cli import config_from_args, default_out
     from ..output import check_out_dir
-    from .compare import claims_lines, compare, table_lines, write
+    from .compare import claims_lines, compare, cycle_lines, table_lines, write
+    from .held import held_lines
 
     cfg = config_from_args(args)
     elevations = list(dict.fromkeys(args.elevation)) if args.elevation else None
@@ -193,7 +194,16 @@ def cmd_compare(args: argparse.Namespace) -> int:
     if not args.quiet:
         print("Linear (regenerative cylinder) against rotary (motor, pinion and rack), "
               "same shell, tray and source\n")
+        print("The ram (the paper's scope, to the end position):")
         print("\n".join(table_lines(report["rows"], report["elevations"])))
+        cyc = cycle_lines(report["rows"], report["elevations"])
+        if cyc:
+            print("\nThe cycle (MODEL.md §7: seating, reversal, return):")
+            print("\n".join(cyc))
+        held = held_lines(report.get("held") or {})
+        if held:
+            print()
+            print("\n".join(held))
         print()
         print("\n".join(claims_lines(report)))
         print(f"\nwritten {out}/compare.csv, compare.json, compare.png")
