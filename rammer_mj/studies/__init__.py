@@ -13,7 +13,8 @@ One idea a file (see "Where things are" in the README):
 - :mod:`.stats` shares, Wilson intervals, summaries per group; :mod:`.labels`
   people's names and units; :mod:`.report` what a sweep prints;
   :mod:`.plot_sweep` sweep.png, :mod:`.plot_compare` compare.png;
-- :mod:`.claims` and :mod:`.compare` the paper's comparison of the motors;
+- :mod:`.claims`, :mod:`.held` and :mod:`.compare` the paper's comparison of the motors;
+- :mod:`.seating_map` (with :mod:`.plot_seating_map`, :mod:`.map_cli`) the seating map;
 - :mod:`.api` ``sweep()`` and its :class:`Table`; :mod:`.cli` the commands.
 
 Python::
@@ -34,7 +35,8 @@ from .distributions import Choice, Normal, ScipyDistribution, Uniform
 from .executor import Pool, SweepError, TrialsLost
 from .rows import SUMMARY_COLUMNS, read_results, read_rows, table_csv
 from .runner import StudyInterrupted, evaluate, run_study, run_trials
-from .stats import outside_share, wilson_interval
+from .seating_map import SeatingMap, seating_map
+from .stats import Share, outcome_shares, outside_share, wilson_interval
 from .store import Store, read_study
 from .study import Study, StudyFileError, check_trials, study_from_vary, with_auto_step
 from .trial import run_result, run_row, worker_init
@@ -42,9 +44,10 @@ from .vary import parse_vary
 
 __all__ = [
     "SAMPLINGS", "SUMMARY_COLUMNS", "Choice", "Claim", "MonteCarloSamples", "Normal", "Pool",
-    "ScipyDistribution", "Store", "Study", "StudyFileError", "StudyInterrupted", "SweepError",
-    "Table", "TrialsLost", "Uniform", "check_trials", "claims", "evaluate", "grid",
-    "monte_carlo", "outside_share", "parse_vary", "read_results", "read_rows", "read_study",
-    "run_result", "run_row", "run_study", "run_trials", "study_from_vary", "sweep", "table_csv",
-    "wilson_interval", "with_auto_step", "worker_init",
+    "ScipyDistribution", "SeatingMap", "Share", "Store", "Study", "StudyFileError",
+    "StudyInterrupted", "SweepError", "Table", "TrialsLost", "Uniform", "check_trials", "claims",
+    "evaluate", "grid", "monte_carlo", "outcome_shares", "outside_share", "parse_vary",
+    "read_results", "read_rows", "read_study", "run_result", "run_row", "run_study", "run_trials",
+    "seating_map", "study_from_vary", "sweep", "table_csv", "wilson_interval", "with_auto_step",
+    "worker_init",
 ]

@@ -38,7 +38,7 @@ AXES: dict[str, tuple[str, float, str, str]] = {
     "friction": ("mechanics.tray_friction", 1.0, "", "0.05:0.35:0.05"),
 }
 ELEVATION_KEY = "mechanics.elevation_deg"
-DEFAULT_ELEVATION = "0:75:15"
+DEFAULT_ELEVATION = "0:75:5"
 MAP_DURATION = 12.0   # s: a cycle at 1 MPa needs about 9.5 s to bring the rammer home
 MAX_MAP_TRIALS = 5000
 CATEGORIES = ("seated", "fell back", "not rammed", "failed")

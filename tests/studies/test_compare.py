@@ -11,7 +11,8 @@ import pytest
 from rammer_mj import load_config, run_trial
 from rammer_mj.compare import claims, compare
 from rammer_mj.studies.claims import claims_lines
-from rammer_mj.studies.compare import table_lines
+from rammer_mj.studies.compare import ROW_KEYS, cycle_lines, table_lines
+from rammer_mj.studies.held import held_lines, slow_margin
 from rammer_mj.studies.plot_compare import compare_figure
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -140,10 +141,55 @@ def test_compare_command_writes_files_that_parse(tmp_path):
     assert (out / "compare.png").read_bytes()[:4] == b"\x89PNG"
 
 
-def test_rotary_summary_has_the_linear_keys():
-    lin = run_trial(load_config())
-    rot = run_trial(load_config(overrides={"motor": "rotary"}))
-    assert set(lin.summary) == set(rot.summary)
+@pytest.fixture(scope="module")
+def singles():
+    """The default cycle of each motor, run on its own (not through compare)."""
+    return {m: run_trial(load_config(overrides={"motor": m})).summary
+            for m in ("linear", "rotary")}
+
+
+def test_rotary_summary_has_the_linear_keys(singles):
+    assert set(singles["linear"]) == set(singles["rotary"])
+
+
+def test_compare_rows_carry_the_cycle_keys_and_agree_with_single_trials(report, singles):
+    cycle = ("outcome", "s_max", "f_retention", "retention_margin", "f_held", "t_reverse",
+             "reverse_cause", "cycle_time", "oil_cycle", "suspect")
+    assert set(cycle) <= set(ROW_KEYS)
+    for row in report["rows"]:
+        s = singles[row["motor"]]
+        for k in ROW_KEYS:
+            if k == "warnings":
+                assert row[k] == (" | ".join(s["warnings"]) or None)
+            elif k != "timestep":
+                assert row[k] == s[k], k
+        assert row["outcome"] == "seated" and row["cycle_time"] > 0 and row["oil_cycle"] > 0
+    lines = cycle_lines(report["rows"], [0.0])
+    assert "seated" in lines[2] and f"{singles['rotary']['f_held'] / 1e3:.2f}" in lines[2]
+
+
+def test_the_held_thrust_fraction_is_said_with_its_figure(report, singles):
+    """Issue 8: the rotary motor's held thrust is a fraction of the linear's; say so."""
+    h = report["held"][0.0]
+    frac = singles["rotary"]["f_held"] / singles["linear"]["f_held"]
+    assert h["fraction"] == pytest.approx(frac) and frac < 0.25
+    text = "\n".join(held_lines(report["held"]))
+    assert f"{frac:.0%} of the linear's" in text
+    assert h["slow_margin_linear"] is None            # at 0° nothing pulls the shell out
+
+
+def test_the_slow_shell_margin_is_the_band_law_with_the_held_thrust():
+    """§7a with s_p = F_held/k_e: (η F_held + f m g cos j) / (m g sin j)."""
+    import math
+
+    s = run_trial(load_config(overrides={"motor": "rotary", "mechanics.elevation_deg": 75.0,
+                                         "control.mode": "ram"})).summary
+    assert slow_margin(s) is None                     # a ram has no reversal, no held thrust
+    s = dict(s, f_held=1120.0)
+    g, m, j = 9.81, 43.5, math.radians(75.0)
+    want = (0.3 * 1120.0 + 0.15 * m * g * math.cos(j)) / (m * g * math.sin(j))
+    assert slow_margin(s) == pytest.approx(want, rel=2e-3)
+    assert slow_margin(s) < 1.0 < slow_margin(dict(s, f_held=6000.0))
 
 
 @pytest.mark.parametrize("setting,needle", [

@@ -65,6 +65,17 @@ CASES = [
     ("an index beyond the study", _edit(2, "index", b"7"), "not a trial of this study (0–3)"),
     ("an error row with figures", _edit(2, "error", b"boom"), "an error row with"),
     ("a torn last line", lambda ls: [*ls[:4], ls[4][:30]], "cut short"),
+    # the cycle's columns (issue 8): words, signs, and agreement with the ram's
+    ("an unknown outcome", _edit(2, "outcome", b"stuck"), "'outcome' is 'stuck', not one of"),
+    ("seated beside rammed=False", _edit(2, "outcome", b"seated"),
+     "'outcome' is 'seated' beside rammed=False"),
+    ("an unknown reason", _edit(2, "reason", b"gone"), "'reason' is 'gone', not one of"),
+    ("a negative depth", _edit(2, "s_max", b"-0.001"), "'s_max' is -0.001, below 0"),
+    ("not suspect beside warnings", _edit(2, "suspect", b"False"),
+     "'suspect' is False beside warnings"),
+    ("a cycle time of an unfinished cycle", _edit(2, "cycle_time", b"3.5"),
+     "a 'cycle_time' beside reason 'duration exceeded'"),
+    ("an empty oil cell", _edit(2, "oil_cycle", b""), "'oil_cycle' is empty"),
 ]
 
 
