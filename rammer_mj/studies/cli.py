@@ -192,8 +192,11 @@ def cmd_compare(args: argparse.Namespace) -> int:
                      progress=False if args.quiet else None)
     write(report, out)
     if not args.quiet:
+        from .labels import identity
+
         print("Linear (regenerative cylinder) against rotary (motor, pinion and rack), "
-              "same shell, tray and source\n")
+              "same shell, tray and source:")
+        print(identity(cfg, ["motor", "mechanics.elevation_deg"]) + "\n")
         print("The ram (the paper's scope, to the end position):")
         print("\n".join(table_lines(report["rows"], report["elevations"])))
         cyc = cycle_lines(report["rows"], report["elevations"])

@@ -11,7 +11,7 @@ from typing import Any
 
 from ..config import param
 
-__all__ = ["axis_label", "column_label", "display", "name", "value_text"]
+__all__ = ["axis_label", "column_label", "display", "identity", "name", "value_text"]
 
 # Short names where the key's description is long; the rest use the description.
 _NAMES = {
@@ -95,3 +95,30 @@ _COLUMNS = {
 def column_label(column: str) -> tuple[str, str, float]:
     """(people's name, unit, scale) of a summary column; the raw name if it has none."""
     return _COLUMNS.get(column, (column, "", 1.0))
+
+
+def identity(cfg, varied=()) -> str:
+    """The run's identity in one line — round (preset, mass, kind), tray friction, k_RAM,
+    supply — leaving out what a study varies (its values are on the axes)."""
+    from ..table1 import band
+
+    varied = set(varied)
+    parts = []
+    if not varied & {"ammunition.projectile_mass", "ammunition.preset", "ammunition.kind"}:
+        preset = "" if cfg["ammunition.preset"] == "custom" else f"{cfg['ammunition.preset']} "
+        parts.append(f"{preset}round {cfg['ammunition.projectile_mass']:g} kg "
+                     f"({band(cfg['ammunition.kind']).label})")
+    if "mechanics.tray_friction" not in varied:
+        parts.append(f"tray friction f = {cfg['mechanics.tray_friction']:g}")
+    if "mechanics.linkage_stiffness" not in varied:
+        parts.append(f"k_RAM = {cfg['mechanics.linkage_stiffness'] / 1e3:g} kN/m")
+    if not varied & {"source.pressure_mean", "source.pressure_amplitude"}:
+        supply = f"supply {cfg['source.pressure_mean'] / 1e6:g} MPa"
+        if cfg["source.pressure_amplitude"] > 0:
+            supply += (f" ± {cfg['source.pressure_amplitude'] / 1e6:g} MPa at "
+                       f"{cfg['source.pulsation_frequency']:g} Hz")
+        parts.append(supply)
+    elif "source.pressure_amplitude" not in varied and cfg["source.pressure_amplitude"] > 0:
+        parts.append(f"supply pulsation ± {cfg['source.pressure_amplitude'] / 1e6:g} MPa at "
+                     f"{cfg['source.pulsation_frequency']:g} Hz")
+    return ", ".join(parts)

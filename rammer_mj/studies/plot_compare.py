@@ -135,6 +135,12 @@ def compare_figure(columns: Sequence[Sequence[TrialResult]],
                        label=f"Table 1: {b.text()}\n({b.label})"),
                 Line2D([], [], marker="o", ls="none", color="0.5", mec="k", mew=0.5,
                        label="end position")]
+    first = next((r for results in columns for r in results), None)
+    if first is not None:
+        from .labels import identity
+
+        fig.suptitle(identity(first.config, ["motor", "mechanics.elevation_deg"])
+                     + ("" if many else f", elevation {elevations[0]:g}°"), fontsize=10)
     fig.legend(handles=handles, loc="outside right upper", fontsize=8,
                title="elevation" if many else None, title_fontsize=8, frameon=False)
     return fig

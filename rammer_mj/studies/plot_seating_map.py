@@ -14,7 +14,7 @@ from __future__ import annotations
 import io
 
 from ..config import param
-from ..table1 import band
+from .labels import identity
 from .seating_map import AXES, CATEGORIES, SeatingMap
 
 __all__ = ["boundary_segments", "map_figure", "plot_seating_map", "title_lines"]
@@ -43,17 +43,7 @@ def _edges(vals: list[float]) -> list[float]:
 def title_lines(m: SeatingMap) -> list[str]:
     """The run's identity and the assumed parameters, as the title says them."""
     c = m.study.base
-    kind = band(c["ammunition.kind"]).label
-    preset = "" if c["ammunition.preset"] == "custom" else f"{c['ammunition.preset']} "
-    ident = [f"{preset}round {c['ammunition.projectile_mass']:g} kg ({kind})"]
-    if m.axis != "friction":
-        ident.append(f"tray friction f = {c['mechanics.tray_friction']:g}")
-    ident.append(f"k_RAM = {c['mechanics.linkage_stiffness'] / 1e3:g} kN/m")
-    amp = c["source.pressure_amplitude"]
-    if m.axis != "pressure":
-        ident.append(f"supply {c['source.pressure_mean'] / 1e6:g} MPa")
-    if amp > 0:
-        ident.append(f"pulsation ± {amp / 1e6:g} MPa at {c['source.pulsation_frequency']:g} Hz")
+    ident = identity(c, [m.key])
     switch = ("pressure switch at 0.9 × supply" if "control.reverse_pressure" not in c.given
               else f"pressure switch at {c['control.reverse_pressure'] / 1e6:g} MPa")
     if c["control.reverse_position"] is not None:
@@ -65,7 +55,7 @@ def title_lines(m: SeatingMap) -> list[str]:
     n = len(m.rows)
     return [f"Seating map over elevation × {what}: {n} cycles, {', '.join(m.motors)} motor"
             + ("s" if len(m.motors) > 1 else ""),
-            ", ".join(ident) + f"; {switch}",
+            f"{ident}; {switch}",
             "band in the cone (MODEL.md §7a): " + ", ".join(marks)
             + f"; solver.duration {c['solver.duration']:g} s"]
 

@@ -20,7 +20,7 @@ from typing import Any
 
 from ..config import param
 from ..table1 import band
-from .labels import axis_label, column_label, name, value_text
+from .labels import axis_label, column_label, identity, name, value_text
 from .stats import OUTSIDE, outcome_shares, share
 from .study import Study
 
@@ -167,7 +167,8 @@ def _plot_grid(study: Study, rows: Sequence[Mapping[str, Any]]) -> bytes:
     n_ram = sum(1 for r in rows if r.get("rammed"))
     over = " and ".join(name(k) for k in varied)
     ax_v.set_title(f"Sweep over {over}: {len(rows)} trials, {n_ram} rammed"
-                   + (f", {n_err} failed" if n_err else ""), fontsize=10)
+                   + (f", {n_err} failed" if n_err else "")
+                   + f"\n{identity(study.base, keys)}", fontsize=9)
     for ax in (ax_v, ax_t, ax_p):
         ax.grid(True, lw=0.4, alpha=0.6)
         if categorical:
@@ -214,6 +215,7 @@ def _plot_monte_carlo(study: Study, rows: Sequence[Mapping[str, Any]]) -> bytes:
     how = study.meta.get("sampling", "random")
     over = ", ".join(name(k) for k in study.keys)
     title = (f"Monte Carlo over {over}: {len(rows)} samples ({how}, seed {seed})\n"
+             f"{identity(study.base, study.keys)}\n"
              f"outside Table 1 (below, above or not rammed): {out.text()}")
     for o, sh in outcome_shares(rows).items():
         if sh.n:

@@ -15,7 +15,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from ..config import param
-from .labels import name, value_text
+from .labels import identity, name, value_text
 from .stats import FAILURES, OUTSIDE, group_summary, groups, share
 from .study import Study
 
@@ -76,7 +76,7 @@ def _range(s: Mapping[str, float] | None, fmt: str, unit: str) -> str:
 
 def report_lines(study: Study, rows: Sequence[Mapping[str, Any]]) -> list[str]:
     """The printed report of a finished study (people's units)."""
-    out: list[str] = []
+    out: list[str] = [f"  {identity(study.base, study.keys)}"]
     if study.mode != "monte-carlo" and len(rows) <= MAX_TABLE_ROWS:
         out += table_lines(rows, study.keys)
     x_key, gkeys = group_keys(study)

@@ -63,26 +63,23 @@ def axis_values(text: str, axis: str) -> list[float]:
         raise ConfigError(f"{opt} {text}: not a range; write start:end:step (end included), "
                           f"e.g. {opt} {example}")
     try:
-        if ":" in raw:
-            parts = [float(p) for p in raw.split(":")]
-            if len(parts) != 3:
-                raise ValueError
-            a, b, step = parts
-            if not all(math.isfinite(x) for x in parts) or step <= 0 or b < a:
-                raise ConfigError(f"{opt} {text}: give start ≤ end and a step > 0, "
-                                  f"e.g. {opt} {example}")
-            n = int(math.floor((b - a) / step + 1e-9)) + 1
-            if n > 200:
-                raise ConfigError(f"{opt} {text}: {n} values; use a coarser step "
-                                  "(at most 200 a side)")
-            vals = [a + k * step for k in range(n)]
-        else:
-            vals = [float(p) for p in raw.split(",")]
-            if not all(math.isfinite(x) for x in vals):
-                raise ValueError
+        parts = [float(x) for x in raw.split(":" if ":" in raw else ",")]
     except ValueError:
+        parts = []
+    if not parts or not all(math.isfinite(x) for x in parts) or (":" in raw and len(parts) != 3):
         raise ConfigError(f"{opt} {text}: not numbers; write start:end:step or v1,v2,... "
-                          f"in {unit or 'plain numbers'}, e.g. {opt} {example}") from None
+                          f"in {unit or 'plain numbers'}, e.g. {opt} {example}")
+    vals = parts
+    if ":" in raw:
+        a, b, step = parts
+        if step <= 0 or b < a:
+            raise ConfigError(f"{opt} {text}: give start ≤ end and a step > 0, "
+                              f"e.g. {opt} {example}")
+        n = int(math.floor((b - a) / step + 1e-9)) + 1
+        if n > 200:
+            raise ConfigError(f"{opt} {text}: {n} values; use a coarser step "
+                              "(at most 200 a side)")
+        vals = [a + k * step for k in range(n)]
     vals = sorted(dict.fromkeys(round(v, 12) for v in vals))
     out = []
     for v in vals:

@@ -60,3 +60,19 @@ def test_a_monte_carlo_plot_says_its_shares_and_starts_time_at_0():
     labels = [t.get_text() for t in ax_p.get_legend().get_texts()]
     assert any(s.startswith("linear motor") for s in labels)
     assert any(s.startswith("rotary motor") for s in labels)
+
+
+def test_every_study_title_says_which_run_it_is(grid_rows):
+    """Issue 8: the round (mass, preset), tray friction, linkage stiffness and supply."""
+    from rammer_mj.studies.labels import identity
+
+    study, rows = grid_rows
+    title = study_figure(study, rows).axes[0].get_title()
+    for words in ("152mm round 43.5 kg", "tray friction f = 0.15", "k_RAM = 200 kN/m",
+                  "supply 3.9 MPa"):
+        assert words in title, title
+    # what a study varies is on its axes, not in its identity
+    cfg = study.base
+    assert "tray friction" not in identity(cfg, ["mechanics.tray_friction"])
+    assert "supply 3.9" not in identity(cfg, ["source.pressure_mean"])
+    assert "pulsation ± 0.2 MPa" in identity(cfg, ["source.pressure_mean"])

@@ -138,7 +138,7 @@ def test_a_resumed_map_computes_nothing_that_is_on_disk(tmp_path, monkeypatch, c
     (["--pressure", "1:4:0"], "give start ≤ end and a step > 0"),
     (["--pressure", "1,abc"], "not numbers"),
     (["--elevation", "0:90:15"], "--elevation 0:90:15: 90° is out of range"),
-    (["--friction", "-0.1,0.2"], "--friction -0.1,0.2: -0.1 is out of range"),
+    (["--friction=-0.1,0.2"], "--friction -0.1,0.2: -0.1 is out of range"),
     (["--pressure", "2", "--friction", "0.1"], "give one second axis"),
     (["--motors", "linear,diesel"], "'diesel' is not a motor"),
     (["--set", "control.mode=ram"], "control.mode = ram has no seating outcome"),
