@@ -105,10 +105,10 @@ def report_lines(study: Study, rows: Sequence[Mapping[str, Any]]) -> list[str]:
                         f"{v['min']:.3f}, max {v['max']:.3f}) over {s['rammed']} rammed trials")
             out.append(line)
         if study.mode == "monte-carlo":
-            for o in FAILURES:
+            for o in FAILURES:     # none in ram mode: a ram has no outcome
                 sh = s["shares"][o]
-                out.append(f"    {o:<16s} " + (sh.text() if sh.n else
-                                                "n/a (control.mode = ram: no outcome)"))
+                if sh.n:
+                    out.append(f"    {o:<16s} {sh.text()}")
             out.append("    outside Table 1  " + share(
                 grows, lambda r: r.get("verdict") in OUTSIDE).text()
                 + "; below, above or not rammed")

@@ -11,8 +11,12 @@ back (:func:`read_results`) checks every line: UTF-8, no NUL, the number of
 cells, every cell's type (an int where an int belongs, ``True``/``False``
 where a bool does), the words a column can hold, the inputs equal to that
 trial's in study.json, and the summary consistent with itself (a rammed row
-has a time and a verdict; an error row has nothing else).  A line that fails
-is dropped and named; its trial runs again.
+has a time and a verdict; an error row has nothing else; the cycle's cells of
+MODEL.md §7d agree with the ram's: an outcome other than "not rammed" only
+beside rammed=True, with its depth and retention; no negative depth, force
+peak or time; ``suspect`` exactly when there are warnings; a reversal time with
+its cause; a cycle time only for a complete cycle).  A line that fails is
+dropped and named; its trial runs again.
 """
 
 from __future__ import annotations

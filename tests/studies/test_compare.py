@@ -174,7 +174,7 @@ def test_the_held_thrust_fraction_is_said_with_its_figure(report, singles):
     frac = singles["rotary"]["f_held"] / singles["linear"]["f_held"]
     assert h["fraction"] == pytest.approx(frac) and frac < 0.25
     text = "\n".join(held_lines(report["held"]))
-    assert f"{frac:.0%} of the linear's" in text
+    assert f"the rotary motor's is {frac:.0%}\n  of the linear's" in text
     assert h["slow_margin_linear"] is None            # at 0° nothing pulls the shell out
 
 
