@@ -173,6 +173,50 @@ PARAMS: tuple[Param, ...] = (
        "distributor switching time, extend to retract", 0, 10),
     _f("control.home_position", 0.15, "m", "assumed",
        "rotary: distributor to neutral this far from the back stop", 0, 100),
+    # ---- MODEL.md §8: the supply behind p_G, the original cylinder, capacities from volumes.
+    # The supply.* defaults and how they were chosen: docs/supply.md (hydraulics.supply).
+    *(
+        Param("source.kind", "pressure", "choice", "", "decided",
+              "pressure: eq. 15's ideal source; pump: the §8 supply node (pump, accumulator, "
+              "relief valve) whose p_s feeds the circuits", choices=("pressure", "pump")),
+        _f("supply.pump_flow", 4.5e-3, "m³/s", "assumed",
+           "pump full-stroke delivery Q_max", 0, 1.0, lo_open=True),
+        _f("supply.pump_ripple", 0.67, "", "assumed",
+           "pump flow ripple a_p at source.pulsation_frequency (gives eq. 15's ±0.2 MPa)", 0, 1),
+        _f("supply.compensator_pressure", 3.76e6, "Pa", "assumed",
+           "pump compensator setting p_c (full delivery below)", 0, 1e8),
+        _f("supply.compensator_band", 0.6e6, "Pa", "assumed",
+           "pump compensator band Δp_c (no delivery at p_c + Δp_c)", 0, 1e8, lo_open=True),
+        _f("supply.relief_pressure", 4.5e6, "Pa", "assumed",
+           "relief valve cracking pressure p_rv", 0, 1e8, lo_open=True),
+        _f("supply.relief_resistance", 1e8, "Pa·s/m³", "assumed",
+           "relief valve override R_rv (passes q at p_rv + q R_rv)", 0, 1e15, lo_open=True),
+        _f("supply.accumulator_volume", 0.5e-3, "m³", "assumed",
+           "accumulator gas volume at precharge V_0 (0: none)", 0, 10.0),
+        _f("supply.accumulator_precharge", 3.0e6, "Pa", "assumed",
+           "accumulator precharge p_0 (gauge), below supply.relief_pressure", 0, 1e8,
+           lo_open=True),
+        _f("supply.polytropic_exponent", 1.4, "", "assumed",
+           "accumulator gas polytropic exponent n (1 isothermal, 1.4 adiabatic N₂)", 1.0, 1.67),
+        _f("supply.line_capacity", 1e-11, "m³/Pa", "assumed",
+           "supply line capacity C_line (pipe and hose to the distributor)", 0, 1e-6,
+           lo_open=True),
+        Param("linear.circuit", "regenerative", "choice", "", "decided",
+              "regenerative: §3a (rod side feeds the cap side); differential: the original "
+              "cylinder (rod side to tank)", choices=("regenerative", "differential")),
+        # C01 = b_L V01 + b_H V_H1 (the paper's definition), C02 likewise: given instead of C0x
+        Param("linear.V01", None, "optional", "m³", "input",
+              "cap-side pipe volume V01 (gives linear.C01 = b_L V01 + b_H V_H1)", 0, 10.0),
+        Param("linear.V_H1", None, "optional", "m³", "input",
+              "cap-side hose volume V_H1 (see linear.V01)", 0, 10.0),
+        Param("linear.V02", None, "optional", "m³", "input",
+              "rod-side pipe volume V02 (gives linear.C02 = b_L V02 + b_H V_H2)", 0, 10.0),
+        Param("linear.V_H2", None, "optional", "m³", "input",
+              "rod-side hose volume V_H2 (see linear.V02)", 0, 10.0),
+        _f("linear.hose_compressibility", 2e-9, "1/Pa", "assumed",
+           "hose compressibility b_H (oil and wall; ~3× b_L for a rubber hose)", 0, 1e-6),
+    ),
+    # ---- end of §8 keys
 )
 
 _BY_KEY = {p.key: p for p in PARAMS}
@@ -295,6 +339,7 @@ def _cross_check(v: Mapping[str, Any]) -> None:
             f"solver.timestep; use solver.duration ≥ {10 * v['solver.timestep']:g} s",
             "solver.duration")
     _check_control(v)
+    _check_supply(v)
     if v["rotary.tank_pressure"] < v["hydraulics.vapour_pressure"]:
         raise ConfigError(
             f"config: rotary.tank_pressure = {v['rotary.tank_pressure']:g} Pa is below "
@@ -342,6 +387,44 @@ def _check_control(v: Mapping[str, Any]) -> None:
             "control.home_position")
 
 
+# ---- MODEL.md §8: the supply node's contradictions and the capacities from volumes
+
+def _check_supply(v: Mapping[str, Any]) -> None:
+    """The §8 parts' own checks (hydraulics.supply), as ConfigErrors naming the key."""
+    from hydraulics._checks import ParameterError
+    from hydraulics.supply import SupplyNode
+
+    try:
+        SupplyNode.from_config(v)
+    except ParameterError as err:
+        raise ConfigError(f"config: {err}", err.key) from None
+
+
+def _derive_capacities(merged: dict[str, Any], given: frozenset[str]) -> None:
+    """C01 = b_L V01 + b_H V_H1, C02 = b_L V02 + b_H V_H2 when the volumes are given (§8).
+
+    Given both ways is refused, unless C0x is exactly what the volumes give (a
+    configuration written out and read back carries both).
+    """
+    b_L, b_H = merged["linear.liquid_compressibility"], merged["linear.hose_compressibility"]
+    for n in ("1", "2"):
+        pipe, hose, cap = f"linear.V0{n}", f"linear.V_H{n}", f"linear.C0{n}"
+        if merged[pipe] is None and merged[hose] is None:
+            continue
+        c = b_L * (merged[pipe] or 0.0) + b_H * (merged[hose] or 0.0)
+        if cap in given and not math.isclose(merged[cap], c, rel_tol=1e-12):
+            raise ConfigError(
+                f"config: {cap} is given and so are the volumes {pipe}/{hose}, which give "
+                f"{cap} = {c:.4g} m³/Pa; give the capacity or the volumes, not both", cap)
+        if not c > 0.0:
+            raise ConfigError(
+                f"config: {pipe} and {hose} give {cap} = b_L·{pipe} + b_H·{hose} = {c:g} m³/Pa; "
+                f"give a volume > 0 (and linear.hose_compressibility > 0 for a hose)", pipe)
+        merged[cap] = c
+
+# ---- end of §8 checks
+
+
 # control.reverse_pressure, unless given: this share of the mean source pressure (MODEL.md §7b:
 # the stalled rammer's p1 climbs toward p_G), so that a study over the supply pressure keeps a
 # switch that can trip
@@ -353,6 +436,7 @@ def _derive(merged: dict[str, Any], given: frozenset[str]) -> None:
     if "control.reverse_pressure" not in given:
         merged["control.reverse_pressure"] = REVERSE_PRESSURE_SHARE * merged["source.pressure_mean"]
     _resolve_preset(merged, given)
+    _derive_capacities(merged, given)
 
 
 def _resolve_preset(merged: dict[str, Any], given: frozenset[str]) -> None:
