@@ -15,7 +15,9 @@ Each physical part is a small piece that can be used and tested alone:
   time, and :mod:`hydraulics.reversal`: its positions and moves for the reversal and
   the return stroke (§7c: switching, the linear retract circuit, the rotary port
   swap, closed-centre neutral);
-- :mod:`hydraulics.ported`: the stepper for any distributor position.
+- :mod:`hydraulics.ported`: the stepper for any distributor position;
+- :mod:`hydraulics.differential`: the original cylinder without regeneration (§8);
+- :mod:`hydraulics.supplied`: a drive fed by the supply node, p_s as its p_G (§8).
 
 SI units throughout; gauge pressures (tank = 0 Pa).  Nothing here knows MuJoCo.
 """
@@ -23,11 +25,13 @@ SI units throughout; gauge pressures (tank = 0 Pa).  Nothing here knows MuJoCo.
 from .accumulator import Accumulator
 from .chamber import Chamber
 from .circuit import Circuit, LinearCircuit, RotaryCircuit
+from .differential import DifferentialCircuit
 from .distributor import Distributor
 from .orifice import Orifice, orifice_flow
 from .pump import CompensatedPump
 from .relief import ReliefValve
 from .source import PulsatingSource
+from .supplied import circuit_from_config
 from .supply import SupplyNode
 from .valve import CLOSED, PATHS, ValveRamp
 
@@ -39,6 +43,7 @@ __all__ = [
     "Chamber",
     "CompensatedPump",
     "Circuit",
+    "DifferentialCircuit",
     "Distributor",
     "LinearCircuit",
     "Orifice",
@@ -46,5 +51,6 @@ __all__ = [
     "ReliefValve",
     "RotaryCircuit",
     "SupplyNode",
+    "circuit_from_config",
     "orifice_flow",
 ]

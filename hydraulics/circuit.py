@@ -51,6 +51,7 @@ class Circuit:
     D2: float
     p_cr: float
     tank_pressure: float
+    supply = None   # MODEL.md §8: a hydraulics.supply.SupplyNode feeding p_G (attach_supply)
 
     def __init__(self) -> None:
         self.rates = self._fused_rates()
@@ -66,7 +67,25 @@ class Circuit:
         self.cavitation = False
         self.oil = 0.0
         self.valve: ValveRamp | None = None
-        self.advance, self.sync = self._stepper()
+        if self.supply is None:
+            self.advance, self.sync = self._stepper()
+        else:
+            self.supply.reset()
+            self.q_pump = 0.0
+            self.advance, self.sync = self._supplied(self.extend_conductances)
+
+    def attach_supply(self, node) -> None:
+        """Feed the circuit from the §8 supply node: its p_s is p_G from now on (at rest)."""
+        self.supply = node
+        self.reset()
+
+    def _supplied(self, cond, constant: bool | None = None):
+        """The stepper of :mod:`hydraulics.supplied` with the conductances ``cond(t)``."""
+        from .supplied import supplied_stepper  # it builds circuits: imported late
+
+        if constant is None:   # extend: constant but for the rotary distributor's opening
+            constant = not isinstance(self, RotaryCircuit)
+        return supplied_stepper(self, cond, constant)
 
     def extend_conductances(self, t: float) -> tuple[float, ...]:  # pragma: no cover
         """The five path conductances of the extend position at time t (valve.PATHS order)."""
@@ -84,7 +103,11 @@ class Circuit:
         """Move the distributor along ``ramp`` from now on (the pressures carry on)."""
         self.sync()
         self.valve = ramp
-        self.advance, self.sync = ported_stepper(self, ramp)
+        if self.supply is None:
+            self.advance, self.sync = ported_stepper(self, ramp)
+        else:
+            self.advance, self.sync = self._supplied(ramp.conductances,
+                                                     ramp.g_from == ramp.g_to)
 
     def settle(self, t: float) -> bool:
         """Once the distributor's ramp has ended, step its end position on the fast

@@ -151,6 +151,10 @@ def format_summary(s: dict[str, Any]) -> str:
     lines.append(f"  p2 peak / steady   {_mpa(s['p2_max'])} / {_mpa(s['p2_mean_steady'])}"
                  + ("" if s.get("outcome") is None else
                     f"  (whole cycle peak {_mpa(s['p2_max_cycle'])})"))
+    if s.get("p_s_mean_steady") is not None:   # MODEL.md §8: the pump supply
+        lines.append(f"  supply p_s         steady {_mpa(s['p_s_mean_steady'])}, lowest "
+                     f"{_mpa(s['p_s_min'])} during the ram; pump delivers "
+                     f"{s['q_pump_mean'] * 1e3:.3f} L/s (steady)")
     lines.append(f"  mean supply flow   {s['q_supply_mean'] * 1e3:.3f} L/s "
                  f"({s['q_supply_mean']:.3e} m³/s) during the ram")
     cav = "YES: a pressure reached the vapour floor" if s["cavitation"] else "no"

@@ -190,6 +190,10 @@ def make_result(config: Config, engine: str, series: dict[str, np.ndarray], *,
         "steps": int(len(t)),
         "warnings": list(warnings),
     }
+    if "p_s" in series:   # MODEL.md §8: the supply node (source.kind = "pump")
+        summary["p_s_min"] = float(np.min(series["p_s"][window]))
+        summary["p_s_mean_steady"] = mean("p_s")
+        summary["q_pump_mean"] = mean("q_pump")
     summary.update(outcome_keys(config, series, rammed=rammed, t_ram=summary["t_ram"],
                                 x_rammer_end=x_rammer_end, oil=oil, cycle=cycle, reason=reason))
     summary["suspect"] = bool(warnings)        # never shown as a clean pass

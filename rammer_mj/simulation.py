@@ -34,7 +34,7 @@ from collections.abc import Callable
 import mujoco
 import numpy as np
 
-from hydraulics import LinearCircuit, RotaryCircuit
+from hydraulics import circuit_from_config
 
 from .config import Config, load_config
 from .model import GRAVITY, Handles, build_model
@@ -93,7 +93,8 @@ class Simulation:
         self.data = mujoco.MjData(self.model)
         self.handles = Handles(self.model)
         self.rotary = cfg["motor"] == "rotary"
-        self.circuit = (RotaryCircuit if self.rotary else LinearCircuit).from_config(cfg)
+        # the motor, its linear circuit, and (source.kind = "pump") the §8 supply node
+        self.circuit = circuit_from_config(cfg)
         # the tray's Coulomb limit f m_s g cos j as compiled (the band adds to it, §7a)
         self.f_tray = float(self.model.dof_frictionloss[self.handles.shell_dof])
         self.m_s = cfg["ammunition.projectile_mass"]
@@ -318,7 +319,8 @@ class Simulation:
             x_r_end, v_r_end, v_s_end, t_ram = end_state
             if not cycle:
                 t_end = t_ram
-        hyd_arr = np.asarray(rec_h).reshape(-1, 4)
+        pump = circuit.supply is not None   # §8: (drive, p1, p2, Q_load, p_s, Q_p) a step
+        hyd_arr = np.asarray(rec_h).reshape(-1, 6 if pump else 4)
         p1, p2 = hyd_arr[:, 1], hyd_arr[:, 2]
         drive = circuit.drive(p1, p2) / i_r   # at the step starts, like the pressures
         x_r, x_s = qarr[:, ir], qarr[:, is_]
@@ -353,6 +355,9 @@ class Simulation:
             "q_supply": hyd_arr[:, 3],
             "force_band": f_band,
         }
+        if pump:   # MODEL.md §8: the supply pressure and the pump's delivery
+            series["p_s"] = hyd_arr[:, 4]
+            series["q_pump"] = hyd_arr[:, 5]
         series["distributor"] = distributor_column(series["t"], ctl, cfg)
         if rotary:
             series["phi"] = qarr[:, hd.rotor_qpos]
