@@ -28,7 +28,8 @@ import numpy as np
 
 from .results import TrialResult
 
-__all__ = ["BOUNDS", "CASES", "CYCLE_BOUNDS", "CYCLE_CASES", "IMPACT_WINDOW", "cycle_errors",
+__all__ = ["BOUNDS", "CASES", "CYCLE_BOUNDS", "CYCLE_CASES", "IMPACT_WINDOW", "SUPPLY_CASES",
+           "SUPPLY_CYCLE_CASES", "cycle_errors",
            "engine_errors", "reference_impacts", "within_bounds", "within_cycle_bounds"]
 
 BOUNDS = {"v_shell": 0.01, "v_rammer": 0.02, "p": 0.02, "t_ram": 2e-3, "v_end": 0.01}
@@ -91,6 +92,23 @@ CYCLE_CASES: dict[str, dict[str, Any]] = {
     "linear-timeout": {"control.reverse_pressure": 4.5e6},
 }
 
+# MODEL.md §8 (issue 13): the pump supply (source.kind = "pump") and the original
+# differential cylinder, both circuits and both motors, against the same BOUNDS (ram mode)
+# and CYCLE_BOUNDS (cycle mode).  Kept apart from CASES/CYCLE_CASES (tests/test_supply_engines.py).
+_PUMP = {"source.kind": "pump"}
+SUPPLY_CASES: dict[str, dict[str, Any]] = {
+    "pump-linear-regenerative": {**_RAM, **_PUMP},
+    "pump-linear-differential": {**_RAM, **_PUMP, "linear.circuit": "differential"},
+    "pump-rotary": {**_RAM, **_PUMP, "motor": "rotary"},
+    # a pump below the ram's demand: flow-limited, the accumulator emptied, p_s below p_c
+    "pump-linear-flow-limited": {**_RAM, **_PUMP, "supply.pump_flow": 2e-3},
+    "linear-differential": {**_RAM, "linear.circuit": "differential"},
+}
+SUPPLY_CYCLE_CASES: dict[str, dict[str, Any]] = {
+    "pump-differential-cycle": {**_PUMP, "linear.circuit": "differential"},
+    "pump-rotary-cycle": {**_PUMP, "motor": "rotary"},
+}
+
 CYCLE_BOUNDS = {"v_shell": 0.01, "v_rammer": 0.01, "p": 0.02, "s_max": 0.02, "outcome": 0.0,
                 "cycle_time": 5e-3}
 
@@ -115,6 +133,12 @@ def engine_errors(a: TrialResult, b: TrialResult) -> dict[str, float]:
         out["t_ram"] = abs(sa["t_ram"] - sb["t_ram"])
         out["v_end"] = abs(sa["v_shell_end"] / sb["v_shell_end"] - 1)
     return out
+
+
+def supply_error(a: TrialResult, b: TrialResult) -> float:
+    """max |Δp_s| over the common grid, as a share of the reference's peak p_s (§8)."""
+    n = min(len(a["t"]), len(b["t"]))
+    return float(np.abs(a["p_s"][:n] - b["p_s"][:n]).max()) / float(b["p_s"].max())
 
 
 def within_bounds(errors: dict[str, float]) -> bool:

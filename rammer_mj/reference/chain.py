@@ -24,7 +24,7 @@ from scipy.optimize import brentq
 
 from ..config import Config
 from .modes import HOME_LINEAR, STALL_PROGRESS, STALL_WINDOW, Modes, events
-from .plant import P1, P2, QD, VS, XS, Plant, Q
+from .plant import P1, P2, PS, QD, VS, XS, Plant, Q
 from .switching import ReferenceSolverError, switch
 from .valve import Valve, extend_full
 
@@ -114,9 +114,10 @@ class Run:
         self.rtol = rtol
         scale = rtol / RTOL_REF
         r = self.P.ratio
-        self.atol = np.array([ATOL_X / r, ATOL_V / r, ATOL_X, ATOL_V, ATOL_P, ATOL_P]) * scale
+        self.atol = np.array([ATOL_X / r, ATOL_V / r, ATOL_X, ATOL_V, ATOL_P, ATOL_P]
+                             + [ATOL_P] * (self.P.n_y - 6)) * scale
         self.t_max = cfg["solver.duration"]
-        self.y_start = np.zeros(6)
+        self.y_start = np.zeros(self.P.n_y)
 
     # -- questions the modes ask ---------------------------------------------------------
 
@@ -145,14 +146,18 @@ class Run:
         """MODEL.md §3c: all at rest, p1 = p2 = 0, rammer on its back stop, shell stuck;
         the distributor opens at t = 0."""
         P = self.P
-        y = np.zeros(6)
+        y = np.zeros(P.n_y)
+        supply = {}
+        if P.supply is not None:   # §8: the node at rest, in the modes of its pressure
+            y[PS] = P.supply.rest_pressure()
+            supply = {**P.supply.regions(y[PS]), "ps": "free"}
         full = extend_full(P.g1, P.g2)
         if P.rotary and P.t_open > 0.0:
             valve = Valve.ramp_to("opening", 0.0, (P.g1_start, P.g2_start, 0.0, 0.0), full,
                                   P.t_open)
         else:
             valve = Valve.steady("extend", full)
-        m = Modes(valve=valve, ctl="off" if self.ram else "unarmed")
+        m = Modes(valve=valve, ctl="off" if self.ram else "unarmed", **supply)
         self.y_start = y
         m, y, _ = switch(self, 0.0, y, m, set())
         return m, y
@@ -216,6 +221,8 @@ class Run:
             y[P1] = self.P.p_vap
         if m.p2 == "held":
             y[P2] = self.P.p_vap
+        if m.ps == "held":
+            y[PS] = self.P.supply.p_vap
 
     def _progress(self, seg: Segment, ys: np.ndarray) -> None:
         """Advance the stalled rule's marks over one segment (CYCLE.md).

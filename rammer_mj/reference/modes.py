@@ -27,6 +27,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from .plant import P1, P2, QD, VS, XS, Q
+from .supply import events as supply_events
 from .valve import Valve
 
 __all__ = ["Modes", "event", "events"]
@@ -55,6 +56,12 @@ class Modes:
     valve: Valve = Valve("extend")
     ctl: str = "off"
     rest: bool = False
+    # §8, the supply node (source.kind = "pump"; "" without): compensator full / band / cut,
+    # relief shut / open, accumulator empty / gas, p_s free / held at the vapour floor
+    pump: str = ""
+    relief: str = ""
+    acc: str = ""
+    ps: str = ""
 
 
 def event(fn, direction: int, tag: str):
@@ -98,6 +105,8 @@ def events(run, m: Modes) -> list:
     if m.valve.ramp:
         t_end = m.valve.t_end
         ev.append(event(lambda t, y: t - t_end, +1, "valve_ramp_end"))
+    if P.supply is not None:
+        ev += supply_events(run, m, event)
     ev += _control_events(run, m)
     ev += _rest_events(run, m)
     if run.stall_watched(m):

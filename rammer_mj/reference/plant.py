@@ -28,8 +28,9 @@ import math
 import numpy as np
 
 from ..config import Config
+from .supply import PS, Supply
 
-__all__ = ["GRAVITY", "Plant", "orifice", "d_orifice", "Q", "QD", "XS", "VS", "P1", "P2"]
+__all__ = ["GRAVITY", "Plant", "orifice", "d_orifice", "Q", "QD", "XS", "VS", "P1", "P2", "PS"]
 
 GRAVITY = 9.81  # m/s², the value of the MuJoCo model's gravity (0 0 -9.81)
 
@@ -125,10 +126,17 @@ class Plant:
             self.b_L = cfg["linear.liquid_compressibility"]
             self.t_open = 0.0
             self.p_T = 0.0  # CYCLE.md: the cap side drains to the tank at p_T = 0
-            self.paths = ((_G, _N1), (_N2, _N1), (_N1, _T), (_G, _N2))
+            if cfg["linear.circuit"] == "differential":
+                # §8, the original cylinder: EXT2 is rod side → tank through R2
+                self.paths = ((_G, _N1), (_N2, _T), (_N1, _T), (_G, _N2))
+            else:
+                self.paths = ((_G, _N1), (_N2, _N1), (_N1, _T), (_G, _N2))
         # the front stop in the motor coordinate: stops are snapped and compared in q,
         # so that a rammer put on its stop is exactly on it
         self.q_front = self.h / self.ratio
+        # §8: the supply node p_s = y[PS] in place of eq. 15 (source.kind = "pump")
+        self.supply = Supply(cfg) if cfg["source.kind"] == "pump" else None
+        self.n_y = 7 if self.supply is not None else 6
 
     # -- hydraulics -------------------------------------------------------------------
 
@@ -138,9 +146,11 @@ class Plant:
             return self.p_mean + self.p_amp * np.sin(self.w_p * t)
         return self.p_mean + self.p_amp * math.sin(self.w_p * t)
 
-    def path_flows(self, t, p1, p2, g):
-        """Flow through each of the four distributor paths (eqs. 13, 14, 27, 28; §7c)."""
-        nodes = (self.p_source(t), self.p_T, p1, p2)
+    def path_flows(self, t, p1, p2, g, ps=None):
+        """Flow through each of the four distributor paths (eqs. 13, 14, 27, 28; §7c).
+
+        ``ps``: the supply node's pressure (§8), else eq. 15's p_G(t)."""
+        nodes = (self.p_source(t) if ps is None else ps, self.p_T, p1, p2)
         p_cr = self.p_cr
         # a closed path (a float 0) is skipped: most states have two of the four open
         return [0.0 if (isinstance(gk, float) and gk == 0.0)
@@ -157,7 +167,7 @@ class Plant:
         the source (Q_G or Q_1, plus Q_2in); tank = the flow into the tank.
         """
         qd, p1, p2 = y[QD], y[P1], y[P2]
-        q = self.path_flows(t, p1, p2, valve.at(t))
+        q = self.path_flows(t, p1, p2, valve.at(t), None if self.supply is None else y[PS])
         n1 = n2 = 0.0
         supply = tank = 0.0
         for (a, b), qk in zip(self.paths, q, strict=True):
@@ -176,6 +186,11 @@ class Plant:
         n1 = n1 - self.A1 * qd - self.Z1 * p1
         n2 = n2 + self.A2 * qd - self.Z2 * p2
         return n1, n2, supply, tank
+
+    def supply_net(self, t, y, m):
+        """§8: C dp_s/dt of the free node, Q_p − Q_load − Q_rv, in the modes ``m``."""
+        q_load = self.flows(t, y, m.valve)[2]
+        return self.supply.net(t, y[PS], q_load, m)
 
     def capacities(self, y):
         """Linear: C1 = C01 + b_L S1 x_r, C2 = C02 + b_L S2 (h − x_r); rotary: constants."""
@@ -285,15 +300,20 @@ class Plant:
             s_acc = (f_link - self.G_s + self.F_mu - self.band_moving(y, m)) / self.m_s
         else:
             vs = s_acc = 0.0  # at rest: friction, band or retainer hold the net force
-        return [q_dot, q_acc, vs, s_acc, dp1, dp2]
+        if self.supply is None:
+            return [q_dot, q_acc, vs, s_acc, dp1, dp2]
+        # §8: dp_s/dt = (Q_p − Q_load − Q_rv)/(C_line + C_acc), Q_load the source paths' flow
+        _, _, q_load, _ = self.flows(t, y, m.valve)
+        return [q_dot, q_acc, vs, s_acc, dp1, dp2, self.supply.rate(t, y[PS], q_load, m)]
 
     def jac(self, t: float, y, m) -> np.ndarray:
         """∂(dy/dt)/∂y of :meth:`rhs` in the same modes (analytic, for Radau's Newton)."""
-        J = np.zeros((6, 6))
+        J = np.zeros((self.n_y, self.n_y))
         r = self.ratio
         p1, p2 = y[P1], y[P2]
         g = m.valve.at(t)
-        nodes = (self.p_source(t), self.p_T, p1, p2)
+        S = self.supply
+        nodes = (self.p_source(t) if S is None else y[PS], self.p_T, p1, p2)
         # ∂n/∂p of the chambers from the paths: a path a → b with slope s = ∂q/∂Δp
         # adds −s to ∂n_a/∂p_a, +s to ∂n_a/∂p_b, +s to ∂n_b/∂p_a, −s to ∂n_b/∂p_b
         dn = np.zeros((4, 4))
@@ -305,8 +325,23 @@ class Plant:
             dn[a, b] += s
             dn[b, a] += s
             dn[b, b] -= s
-        n1, n2, _, _ = self.flows(t, y, m.valve)
+        n1, n2, q_load, _ = self.flows(t, y, m.valve)
         C1, C2 = self.capacities(y)
+        if S is not None:
+            # §8: the node and its couplings through the source paths (n_G = −Q_load)
+            if m.p1 == "free":
+                J[P1, PS] = dn[_N1, _G] / C1
+            if m.p2 == "free":
+                J[P2, PS] = dn[_N2, _G] / C2
+            if m.ps == "free":
+                ps = y[PS]
+                C = S.capacity(ps, m.acc)
+                net = S.net(t, ps, q_load, m)
+                dq_rv = 1.0 / S.R_rv if m.relief == "open" else 0.0
+                J[PS, PS] = (S.dq_pump(t, m.pump) - dq_rv + dn[_G, _G]) / C \
+                    - net * S.dcapacity(ps, m.acc) / (C * C)
+                J[PS, P1] = dn[_G, _N1] / C
+                J[PS, P2] = dn[_G, _N2] / C
         if self.rotary:
             dC1 = dC2 = 0.0
         else:

@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from .plant import P1, P2, QD, VS, XS, Q
+from .plant import P1, P2, PS, QD, VS, XS, Q
 
 __all__ = ["state_at", "columns_at", "sample"]
 
@@ -21,7 +21,7 @@ __all__ = ["state_at", "columns_at", "sample"]
 def state_at(P, seg, tt: np.ndarray, p_tol: float) -> np.ndarray:
     """y (6 × n) of segment ``seg`` at the times ``tt`` (inside [t0, t1])."""
     tt = np.clip(np.asarray(tt, dtype=float), seg.t0, seg.t1)
-    Y = np.array(np.atleast_2d(seg.sol(tt)), dtype=float).reshape(6, -1)
+    Y = np.array(np.atleast_2d(seg.sol(tt)), dtype=float).reshape(P.n_y, -1)
     m = seg.modes
     # held parts are exactly what the mode holds, not the solver's image of them
     if m.rammer != "free":
@@ -37,6 +37,8 @@ def state_at(P, seg, tt: np.ndarray, p_tol: float) -> np.ndarray:
             # would be a fault and stays visible.
             p = Y[idx]
             p[(p < P.p_vap) & (p > P.p_vap - p_tol)] = P.p_vap
+    if P.supply is not None and m.ps == "held":
+        Y[PS] = P.supply.p_vap
     return Y
 
 
@@ -63,6 +65,9 @@ def columns_at(P, seg, tt: np.ndarray, Y: np.ndarray) -> dict[str, np.ndarray]:
     if P.rotary:
         cols["phi"] = Y[Q]
         cols["omega"] = Y[QD]
+    if P.supply is not None:   # §8
+        cols["p_s"] = Y[PS]
+        cols["q_pump"] = np.broadcast_to(P.supply.q_pump(tt, Y[PS], m.pump), tt.shape) + 0.0
     return cols
 
 
@@ -79,7 +84,8 @@ def sample(run, segments, dt: float) -> dict[str, np.ndarray]:
     P = run.P
     t = grid(run.t_end, dt)
     names = ["x_rammer", "v_rammer", "x_shell", "v_shell", "p1", "p2", "force_ram",
-             "force_link", "q_supply", "force_band"] + (["phi", "omega"] if P.rotary else [])
+             "force_link", "q_supply", "force_band"] + (["phi", "omega"] if P.rotary else []) \
+        + (["p_s", "q_pump"] if P.supply is not None else [])
     out = {name: np.empty(t.size) for name in names}
     words = np.empty(t.size, dtype=object)
     lo = 0
@@ -103,4 +109,7 @@ def sample(run, segments, dt: float) -> dict[str, np.ndarray]:
     if P.rotary:
         series["phi"] = out["phi"]
         series["omega"] = out["omega"]
+    if P.supply is not None:
+        series["p_s"] = out["p_s"]
+        series["q_pump"] = out["q_pump"]
     return series

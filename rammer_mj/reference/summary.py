@@ -75,6 +75,8 @@ class _Dense:
         Y = state_at(self.P, seg, tt, self.p_tol)
         cols = columns_at(self.P, seg, tt, Y)
         cols["compression"] = cols["x_rammer"] - cols["x_shell"] - self.P.dx
+        if "p_s" in cols:
+            cols["neg_p_s"] = -cols["p_s"]
         return cols
 
     def peak(self, col: str, lo: float = 0.0, hi: float = math.inf) -> float:
@@ -152,6 +154,10 @@ def summarise(run, segments, reason: str, steps: int) -> tuple[dict, list[str]]:
         "t_end": float(t_end),
         "steps": int(steps),
     }
+    if P.supply is not None:   # §8, as rammer_mj.results has them
+        s["p_s_min"] = -D.peak("neg_p_s", 0.0, t_stop)
+        s["p_s_mean_steady"] = mean("p_s")
+        s["q_pump_mean"] = mean("q_pump")
     c_max = D.peak("compression", 0.0, t_stop)
     x_r_max = D.peak("x_rammer", 0.0, t_stop)
     s.update(_cycle_keys(run, D, rammed, cycle))

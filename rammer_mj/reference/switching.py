@@ -14,7 +14,8 @@ from __future__ import annotations
 from dataclasses import replace
 
 from .modes import LINK_BAND, REST_SPEED_CYCLE, REST_TIME_CYCLE, Modes
-from .plant import P1, P2, QD, VS, XS, Q
+from .plant import P1, P2, PS, QD, VS, XS, Q
+from .supply import switch as switch_supply
 from .valve import EXT1, EXT2, Valve, extend_full, retract_full
 
 __all__ = ["switch", "ReferenceSolverError", "FALL_ARM"]
@@ -83,6 +84,8 @@ def _settle(run, t, y, m, fired):
         if end:
             return m, end
         m = _switch_pressures(run, t, y, m, fired)
+        if run.P.supply is not None:
+            m = switch_supply(run, t, y, m, fired)
         fired = set()  # later passes: consistency checks only
         if m == before:
             return m, None
@@ -100,6 +103,8 @@ def _restore_held(run, y, m: Modes) -> None:
         y[P1] = run.P.p_vap
     if m.p2 == "held":
         y[P2] = run.P.p_vap
+    if m.ps == "held":
+        y[PS] = run.P.supply.p_vap
 
 
 def _switch_rammer(run, t, y, m, fired):
