@@ -23,6 +23,13 @@ Three checks, each with a message naming the key and the largest step allowed:
    of 1e-10 kg·m²: checks 1–2 pass them at 0.1 ms and the trial diverges).  Its
    step map is linearised (MuJoCo's step by finite differences, the chambers at
    the operating points a cycle passes through) and must have spectral radius ≤ 1.
+6. With the pump supply (``source.kind = "pump"``, MODEL.md §8) the supply node p_s
+   is one more stiff state: its own relaxation (compensator, relief, capacity
+   C_line + C_acc) coupled through the source path's laminar-core conductance to the
+   chamber it feeds (extend: R1 to the cap side / inlet; retract: R2 to the rod side /
+   outlet), scanned over the node's whole pressure range (the accumulator empty is
+   the stiffest).  RK4 needs λΔt ≥ −2.785 for each such real eigenvalue
+   (:meth:`hydraulics.supply.SupplyNode.rk4_step_limit`).
 
 Between 8 and 30 steps a half-period the ram runs with a warning: a few per
 cent less accurate (k = 1e8 N/m at 0.1 ms: 10 steps, 2 %).
@@ -44,7 +51,7 @@ from .config import AUTO, Config, ConfigError
 from .coupled_step import CoupledStep
 
 __all__ = ["StepLimits", "auto_timestep", "check_timestep", "linearised_system",
-           "resolve_timestep", "step_limits"]
+           "resolve_timestep", "step_limits", "supply_step_limit"]
 
 # solver.timestep = "auto" (issue 10 §3).  bench/bench_sweep.py measures what it costs:
 # on every validation case (rammer_mj.validation.CASES) the auto-step trial's summary
@@ -75,12 +82,13 @@ class StepLimits:
     dt_auto_s: float           # what solver.timestep = "auto" takes (see auto_timestep)
     warnings: tuple[str, ...] = field(default=())
     coupled_binding: str = ""  # the operating point that sets dt_coupled_s, if it binds
+    dt_supply_s: float = math.inf  # the §8 supply node's RK4 limit (check 6; ∞ without a pump)
 
     @property
     def dt_max_s(self) -> float:
         """The largest step that is not refused."""
         return min(self.dt_eq16_s, self.dt_rk4_s, self.dt_pulsation_s, self.dt_contact_s,
-                   self.dt_coupled_s)
+                   self.dt_coupled_s, self.dt_supply_s)
 
     # The names before units were spelt out (kept for callers of the public API).
     f_max = property(lambda self: self.f_max_hz)
@@ -210,7 +218,10 @@ def step_limits(cfg: Config) -> StepLimits:
     if dt_coupled < min(dt16, dt_rk4, dt_pulse, dt_contact):
         radii = coupled.radii(dt_coupled * 1.03)
         binding = coupled.points[int(np.argmax(radii))].label
+    dt_supply = supply_step_limit(cfg)
     dt_auto = _auto_step(dt16, dt_rk4, f_p, amp, half, tau_damp, dt_coupled)
+    if AUTO_MARGIN * dt_supply < dt_auto:
+        dt_auto = _round_down(AUTO_MARGIN * dt_supply)
     if not coupled.stable(dt_auto):
         dt_auto = _round_down(AUTO_MARGIN * coupled.largest_stable(dt_auto))
     warnings = []
@@ -223,7 +234,26 @@ def step_limits(cfg: Config) -> StepLimits:
             f"solver.timestep ≤ {dt_good:.2g} s resolves it")
     return StepLimits(float(f_max), float(dt16), float(dt_rk4), float(dt_pulse),
                       float(dt_contact), float(dt_good), float(dt_coupled), float(dt_auto),
-                      tuple(warnings), binding)
+                      tuple(warnings), binding, float(dt_supply))
+
+
+def supply_step_limit(cfg: Config) -> float:
+    """Check 6: the largest RK4 step for the §8 supply node and the chambers it feeds [s].
+
+    ∞ for eq. 15's source.  Each source path (extend and retract) at its laminar-core
+    conductance 1/√(R p_cr), its largest, into the chamber's smallest capacity.
+    """
+    if cfg["source.kind"] != "pump":
+        return math.inf
+    from hydraulics.supply import SupplyNode
+
+    node = SupplyNode.from_config(cfg)
+    p_cr = cfg["hydraulics.orifice_transition"]
+    if cfg["motor"] == "rotary":
+        paths = ((cfg["rotary.R1"], cfg["rotary.C1"]), (cfg["rotary.R2"], cfg["rotary.C2"]))
+    else:
+        paths = ((cfg["linear.R1"], cfg["linear.C01"]), (cfg["linear.R2"], cfg["linear.C02"]))
+    return min(node.rk4_step_limit(1.0 / math.sqrt(R * p_cr), C) for R, C in paths)
 
 
 def _auto_step(dt16: float, dt_rk4: float, f_p: float, amp: float, half: float,
@@ -315,4 +345,11 @@ def check_timestep(cfg: Config) -> StepLimits:
             f"unstable (the chambers' hydraulic spring against the drive's mass or rotor "
             f"inertia, at {lim.coupled_binding or 'an operating point'}); use "
             f"solver.timestep ≤ {_round_down(lim.dt_coupled):.3g} s", "solver.timestep")
+    if dt > lim.dt_supply_s:
+        raise ConfigError(
+            f"config: solver.timestep = {dt:g} s is unstable for RK4 on the pump supply node "
+            f"(supply.line_capacity, supply.accumulator_volume and the relief/compensator "
+            f"set its stiffness, MODEL.md §8); use solver.timestep ≤ "
+            f"{_round_down(lim.dt_supply_s):.3g} s or a larger supply.line_capacity",
+            "solver.timestep")
     return lim
