@@ -187,6 +187,10 @@ def cmd_compare(args: argparse.Namespace) -> int:
         raise ConfigError(f"--workers {args.workers}: use a whole number ≥ 1")
     out = check_out_dir(args.out if args.out is not None else default_out("compare"),
                         kind="compare")
+    if args.designs:   # MODEL.md §8: the original cylinder, the regenerative, the rotary
+        from .designs import cmd_designs
+
+        return cmd_designs(args, cfg, elevations, out)
     report = compare(cfg, elevations, workers=args.workers,
                      progress=False if args.quiet else None)
     write(report, out)
@@ -221,6 +225,9 @@ def _register_compare(sub) -> None:
     p.add_argument("--out", metavar="DIR", type=out_arg,
                    help="output folder (default rammer-runs/compare-<time>)")
     p.add_argument("--quiet", "-q", action="store_true", help="write the files only")
+    from .designs import add_design_options
+
+    add_design_options(p)   # --designs, --flows (MODEL.md §8)
     p.set_defaults(func=cmd_compare)
 
 
