@@ -1,6 +1,7 @@
 """Speed of a trial: bare mj_step, the coupled trial, the reference solver — one process.
 
     python bench/bench_core.py [--repeat 10] [--motor linear rotary] [--mode ram cycle]
+                               [--source pressure pump]
 
 Prints, per motor and control.mode, the seconds of (a) bare ``mj_step`` of the
 compiled model with a constant control (the trial's mean drive), for as many
@@ -10,7 +11,8 @@ trajectory, so the same constraint work, as the trial —, (b) the coupled MuJoC
 trial (hydraulics every step, recording, events, control), (c) the reference
 (Radau, rtol 1e-9; ram mode only); and the ratios b/a (target ≤ 1.5 for the ram),
 b/a' and b/c.  Best of ``--repeat`` runs each, interleaved, so a busy machine
-inflates nothing.
+inflates nothing.  ``--source pump`` runs the same with the §8 supply node
+(``source.kind = "pump"``), so the pump's cost is b/a with the pump on against off.
 """
 
 from __future__ import annotations
@@ -47,8 +49,8 @@ def _band_sequence(cfg, result, model, shell_dof):
     return fl.tolist(), bias.tolist()
 
 
-def bench(motor: str, mode: str, repeat: int) -> None:
-    cfg = load_config(overrides={"motor": motor, "control.mode": mode})
+def bench(motor: str, mode: str, repeat: int, source: str = "pressure") -> None:
+    cfg = load_config(overrides={"motor": motor, "control.mode": mode, "source.kind": source})
     result = run_trial(cfg)
     steps = result.summary["steps"]
     model = build_model(cfg)
@@ -86,7 +88,7 @@ def bench(motor: str, mode: str, repeat: int) -> None:
         t_r = min(t_r, best(replay, 1)[0])
         t_b = min(t_b, best(lambda: run_trial(cfg), 1)[0])
     s = result.summary
-    print(f"{motor:7s} {mode:5s} steps {steps:6d} (dt {cfg['solver.timestep']:g} s, "
+    print(f"{motor:7s} {mode:5s} {source:8s} steps {steps:6d} (dt {cfg['solver.timestep']:g} s, "
           f"{model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4 and 'RK4' or 'other'}; "
           f"{s['reason']}, t_end {s['t_end']:.3f} s)")
     print(f"  (a) bare mj_step      {t_a:8.4f} s  {t_a / steps * 1e6:6.2f} µs/step "
@@ -109,11 +111,14 @@ def main() -> None:
     ap.add_argument("--motor", nargs="+", default=["linear", "rotary"],
                     choices=["linear", "rotary"])
     ap.add_argument("--mode", nargs="+", default=["ram", "cycle"], choices=["ram", "cycle"])
+    ap.add_argument("--source", nargs="+", default=["pressure"], choices=["pressure", "pump"],
+                    help="source.kind: eq. 15, or the §8 pump supply node")
     args = ap.parse_args()
     print(f"mujoco {mujoco.__version__}")
     for motor in args.motor:
         for mode in args.mode:
-            bench(motor, mode, args.repeat)
+            for source in args.source:
+                bench(motor, mode, args.repeat, source)
 
 
 if __name__ == "__main__":
