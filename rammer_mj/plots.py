@@ -39,6 +39,12 @@ def identity(s: dict) -> str:
     if src["pressure_amplitude"] > 0:
         supply += (f" ± {src['pressure_amplitude'] / 1e6:.2f} MPa at "
                    f"{src['pulsation_frequency']:g} Hz")
+    if src.get("kind") == "pump":   # MODEL.md §8: the supply node instead of eq. 15
+        sp = c["supply"]
+        cut = sp["compensator_pressure"] + sp["compensator_band"]
+        supply = f"pump {sp['pump_flow'] * 1e3:.2g} L/s, {cut / 1e6:.2f} MPa"
+    if c.get("linear", {}).get("circuit") == "differential" and s["motor"] == "linear":
+        supply += ", differential"
     return (f"{s['motor']} motor, {preset}round {am['projectile_mass']:g} kg ({kind}), "
             f"elevation {me['elevation_deg']:g}°, tray friction f = {me['tray_friction']:g}, "
             f"k_RAM = {me['linkage_stiffness'] / 1e3:g} kN/m, supply {supply}")

@@ -2,9 +2,9 @@
 flow limit, a line per design and elevation, Table 1's band, and where the paper's remark holds.
 
 Filled markers are good trials (within Table 1, and seated in a cycle), open ones
-are not; a dashed line is the same design on eq. 15's unlimited source; the shaded
-span is the flow limits at which the original design fails and the regenerative one
-does not.
+are not (drawn at 0 when the shell never reached the end position); a dashed line
+is the same design on eq. 15's unlimited source; the shaded span is the flow limits
+at which the original design fails and the regenerative one does not.
 """
 
 from __future__ import annotations
@@ -27,6 +27,7 @@ def plot_designs(report) -> bytes:
 def designs_figure(report):
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
+    from matplotlib.ticker import NullFormatter, ScalarFormatter
 
     from .designs import LABELS
 
@@ -63,11 +64,16 @@ def designs_figure(report):
                 ax.axvspan(r_hi * 1e3, top * 1e3, color="0.5", alpha=0.18, lw=0,
                            label="the paper's remark holds: original fails, regenerative not")
         ax.set_xscale("log")
+        ax.xaxis.set_major_formatter(ScalarFormatter())
+        ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.set_xticks([q for q in (0.3, 0.5, 1, 1.5, 2, 3, 4.5)
+                       if report["flows"][0] * 1e3 <= q <= report["flows"][-1] * 1e3])
         ax.set_xlabel("pump flow limit supply.pump_flow [L/s]")
         ax.set_ylabel("shell velocity at the end position [m/s]")
         ax.set_title(f"elevation {j:g}°  (filled: within Table 1"
                      + ("" if report.get("v_min") is None else f", ≥ {report['v_min']:g} m/s")
-                     + (" and seated)" if report["cycle"] else ")"), fontsize=9)
+                     + (" and seated" if report["cycle"] else "")
+                     + "; open: fails, at 0 if not rammed)", fontsize=9)
         ax.set_ylim(bottom=0)
         ax.grid(True, which="both", lw=0.4, alpha=0.5)
         ax.legend(fontsize=7, loc="upper left")
