@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from .config import PARAMS, ConfigError, load_config
+from .guards import EXIT_GUARD, GuardError
 from .output import out_arg
 from .results import check_out_dir
 
@@ -224,7 +225,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("trial", help="run one trial (a ram, or the whole cycle) headless and "
                                      "write its results",
                        epilog=f"exit status: 0 done; 2 bad input (nothing written); "
-                              f"{EXIT_SUSPECT} with --strict, a suspect trial (results written)")
+                              f"{EXIT_SUSPECT} with --strict, a suspect trial (results written); "
+                              f"{EXIT_GUARD} the trial was stopped by a runtime check (a result "
+                              "no device can give: nothing written)")
     add_config_options(p)
     p.add_argument("--engine", choices=("mujoco", "reference"), default="mujoco",
                    help="mujoco (the simulation, default) or reference "
@@ -268,6 +271,9 @@ def main(argv: list[str] | None = None) -> int:
     except ConfigError as err:
         print(f"rammer-mj {args.command}: {err}", file=sys.stderr)
         return 2
+    except GuardError as err:  # an accepted input whose run is not the device's (issue 9)
+        print(f"rammer-mj {args.command}: {err}", file=sys.stderr)
+        return EXIT_GUARD
     except KeyboardInterrupt:
         print(f"rammer-mj {args.command}: interrupted", file=sys.stderr)
         return 130

@@ -126,6 +126,16 @@ def _plausibility(config: Config, series: dict[str, np.ndarray], window) -> list
     return out
 
 
+def _record_warning(every: int, steps: int | None) -> list[str]:
+    """A thinned record (issue 9 §2: memory stays bounded) says so: its peaks and means are
+    those of the kept steps."""
+    if every <= 1:
+        return []
+    return [f"the series keeps every {every}th of the {steps} steps (memory stays bounded); "
+            "peaks and means are those of the kept steps: a shorter solver.duration or a "
+            "larger solver.timestep keeps them all"]
+
+
 def make_result(config: Config, engine: str, series: dict[str, np.ndarray], *,
                 rammed: bool, t_ram: float | None, v_shell_end: float | None,
                 v_rammer_end: float | None, t_engage: float | None, reason: str,
@@ -133,6 +143,7 @@ def make_result(config: Config, engine: str, series: dict[str, np.ndarray], *,
                 warnings: tuple[str, ...] | list[str] = (),
                 x_rammer_end: float | None = None, oil: float | None = None,
                 cycle: dict[str, Any] | None = None,
+                steps: int | None = None, record_every: int = 1,
                 ) -> TrialResult:
     """Assemble the summary from an engine's series and events.
 
@@ -144,6 +155,8 @@ def make_result(config: Config, engine: str, series: dict[str, np.ndarray], *,
     ``x_rammer_end`` is the rammer's position at t_ram (else interpolated from the
     series), ``oil`` the engine's ∫ q_supply dt (else the series' trapezoid),
     ``cycle`` the cycle's events (None: the trial ran as a ram, no band, no reversal).
+    ``steps`` the steps taken (default: one per series row); ``record_every`` > 1 says the
+    series kept every that many steps (the bounded record of :mod:`rammer_mj.guards`).
     """
     if cycle is None:
         for name, make in _RAM_DEFAULTS.items():
@@ -168,7 +181,8 @@ def make_result(config: Config, engine: str, series: dict[str, np.ndarray], *,
     v_shell_max = peak("v_shell")
     warnings = [*warnings, *_plausibility(config, series, window),
                 *peak_warning(config, v_shell_max, v_shell_end, rammed),
-                *duration_warning(config, series, rammed=rammed, cycle=cycle, reason=reason)]
+                *duration_warning(config, series, rammed=rammed, cycle=cycle, reason=reason),
+                *_record_warning(record_every, steps)]
     summary: dict[str, Any] = {
         "engine": engine,
         "motor": config["motor"],
@@ -187,7 +201,8 @@ def make_result(config: Config, engine: str, series: dict[str, np.ndarray], *,
         "v_shell_max": v_shell_max,
         "cavitation": bool(cavitation),
         "t_end": float(t_end),
-        "steps": int(len(t)),
+        "steps": int(len(t) if steps is None else steps),
+        "record_every": int(record_every),
         "warnings": list(warnings),
     }
     summary.update(outcome_keys(config, series, rammed=rammed, t_ram=summary["t_ram"],

@@ -36,7 +36,8 @@ import numpy as np
 
 from hydraulics import LinearCircuit, RotaryCircuit
 
-from .config import Config, load_config
+from .config import Config, ConfigError, load_config
+from .guards import GUARD_EVERY, GuardError, TrialGuard
 from .model import GRAVITY, Handles, build_model
 from .results import TrialResult, make_result
 from .seating import band_force, step_set
@@ -133,6 +134,9 @@ class Simulation:
         switch_link = c_link > 0.0 and not offload
 
         n_max = int(math.floor(t_max / dt + 1e-9))
+        # issue 9: the runtime guards check the rows every GUARD_EVERY steps, keep a bounded record
+        self.guard = guard = TrialGuard(cfg, m, hd, circuit, offload=offload, cycle=cycle)
+        n_taken = 0
         rec_q: list[list[float]] = []
         rec_v: list[list[float]] = []
         rec_h: list[tuple[float, float, float, float]] = []   # (drive, p1, p2, q_supply)
@@ -294,6 +298,9 @@ class Simulation:
             elif xs > arm_line:
                 arm_line, fall_line = math.inf, FALL_FIRE
             if n % _CHECK_EVERY == 0 and not ended:
+                if n - n_taken >= GUARD_EVERY:
+                    guard.take(rec_q, rec_v, rec_h, n_taken, d, ctl)
+                    n_taken = n
                 if progress is not None and n >= next_report:
                     progress(n * dt, t_max)
                     next_report += _CHUNK
@@ -309,16 +316,15 @@ class Simulation:
             progress(n * dt, t_max)
 
         t_end = n * dt
-        qarr = np.asarray(rec_q)
-        varr = np.asarray(rec_v)
+        idx, qarr, varr, hyd_arr = guard.finish(rec_q, rec_v, rec_h, n_taken, d, q, v,
+                                                (circuit.p1, circuit.p2), n, ctl)
         t_ram = v_s_end = v_r_end = x_r_end = None
         if rammed:
             if end_state is None:   # ram mode: the last step crossed L
-                end_state = _crossing(rec_q[-1], rec_v[-1], q, v, ir, is_, iv_r, iv_s, dt, L, n)
+                end_state = _crossing(q_prev, v_prev, q, v, ir, is_, iv_r, iv_s, dt, L, n)
             x_r_end, v_r_end, v_s_end, t_ram = end_state
             if not cycle:
                 t_end = t_ram
-        hyd_arr = np.asarray(rec_h).reshape(-1, 4)
         p1, p2 = hyd_arr[:, 1], hyd_arr[:, 2]
         drive = circuit.drive(p1, p2) / i_r   # at the step starts, like the pressures
         x_r, x_s = qarr[:, ir], qarr[:, is_]
@@ -341,7 +347,7 @@ class Simulation:
                 v_s[cone], f_link[cone], sp_step, k_e=k_e, eta=eta, m_s=self.m_s,
                 g_sin=GRAVITY * math.sin(math.radians(cfg["mechanics.elevation_deg"])))
         series = {
-            "t": np.arange(len(p1)) * dt,
+            "t": idx * dt,
             "x_rammer": x_r,
             "v_rammer": v_r,
             "x_shell": x_s,
@@ -365,7 +371,7 @@ class Simulation:
         return make_result(
             cfg, "mujoco", series, rammed=rammed, t_ram=t_ram, v_shell_end=v_s_end,
             v_rammer_end=v_r_end, t_engage=t_engage, reason=reason,
-            cavitation=circuit.cavitation, t_end=t_end,
+            cavitation=circuit.cavitation, t_end=t_end, steps=n, record_every=guard.stride,
             extra={"qpos": qarr, "model": m, "f_max": self.limits.f_max,
                    "band_steps": (cone, sp_step)},
             warnings=self.limits.warnings, x_rammer_end=x_r_end, oil=circuit.oil,
@@ -465,18 +471,58 @@ def _engage_time(q0, v0, q1, v1, ir, is_, iv_r, iv_s, dx, t, dt):
     return t + tau
 
 
+# solver.timestep = "auto": a trial that a runtime guard stops is run again at half the step,
+# up to this many times (issue 9 §1b)
+AUTO_RETRIES = 4
+
+
 def run_trial(config: Config | None = None, engine: str = "mujoco", *, offload: bool = False,
               progress: Callable[[float, float], None] | None = None) -> TrialResult:
     """Run one ram.  ``engine`` is ``"mujoco"`` (the simulation) or ``"reference"``.
 
-    ``progress(t, t_max)`` is called now and then with the simulated time.
+    ``progress(t, t_max)`` is called now and then with the simulated time.  A MuJoCo trial
+    that a runtime guard (:mod:`rammer_mj.guards`) stops raises :class:`GuardError`; with
+    ``solver.timestep = "auto"`` it is first retried at smaller steps, and a retried
+    result says so in its warnings.
     """
     cfg = resolve_timestep(config if config is not None else load_config())  # engines take numbers
     if engine == "mujoco":
-        return Simulation(cfg, offload=offload).run(progress)
+        return _guarded(cfg, offload, progress)
     if engine == "reference":
         from .reference import run_reference
 
         check_timestep(cfg)
         return run_reference(cfg, offload=offload)
     raise ValueError(f"engine must be 'mujoco' or 'reference', not {engine!r}")
+
+
+def _guarded(cfg: Config, offload: bool, progress) -> TrialResult:
+    from .stability import _round_down
+
+    first: GuardError | None = None
+    for attempt in range(AUTO_RETRIES + 1):
+        try:
+            result = Simulation(cfg, offload=offload).run(progress)
+        except GuardError as err:
+            first = first or err
+            dt = _round_down(0.5 * cfg["solver.timestep"])
+            if not (cfg.timestep_auto and err.retry) or attempt == AUTO_RETRIES:
+                if first is err:
+                    raise
+                raise GuardError(f"{first} (\"auto\" retried down to {cfg['solver.timestep']:g} "
+                                 f"s: {err.check} still fails)", check=err.check, t=err.t,
+                                 timestep=err.timestep, retry=False) from None
+            try:
+                cfg = cfg.with_resolved_timestep(dt)
+            except ConfigError:   # a smaller step is more than a trial may take
+                raise first from None
+            continue
+        if first is not None:
+            s = result.summary
+            s["warnings"].append(
+                f"solver.timestep = \"auto\" took {first.timestep:g} s, which a runtime check "
+                f"stopped ({first.check} at t = {first.t:.3g} s); this trial ran at "
+                f"{cfg['solver.timestep']:g} s, which passes them")
+            s["suspect"] = True
+        return result
+    raise AssertionError("unreachable")

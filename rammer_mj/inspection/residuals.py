@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 
 from ..config import Config, ConfigError
+from ..guards import GuardError
 from .sensors import lag_filter
 
 __all__ = ["SignalData", "RunProblem", "task", "timestep_for", "simulate", "STEP_CAP",
@@ -137,7 +138,7 @@ def task(item: tuple[RunProblem, dict[str, float], float, bool]) -> dict[str, An
     problem, params, cap, want = item
     try:
         result = simulate(problem, params, cap)
-    except ConfigError as err:
+    except (ConfigError, GuardError) as err:  # a guard-stopped trial: a penalty too
         return {"r": np.full(problem.n, PENALTY), "error": str(err), "dt": math.nan}
     series = result.series
     r = residual_of(problem, series)

@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from ..config import Config, ConfigError
+from ..guards import GuardError
 from ..table1 import band
 from ..table1 import verdict as table1_verdict
 from .fit import FitResult
@@ -71,7 +72,7 @@ def verdict_task(values: Mapping[str, Any]) -> dict[str, Any]:
         cfg = Config(dict(values))
         cfg = cfg.replace({"solver.timestep": timestep_for(cfg)})
         s = run_trial(cfg).summary
-    except ConfigError as err:
+    except (ConfigError, GuardError) as err:
         return {"error": str(err)}
     out = {k: s.get(k) for k in _KEEP}
     out["error"] = None

@@ -22,7 +22,11 @@ __all__ = ["default_workers", "one_line", "run_result", "run_row", "worker_init"
 
 def one_line(err: BaseException) -> str:
     """An exception as the one line a row or a message carries."""
-    text = str(err) if isinstance(err, ConfigError) else f"{type(err).__name__}: {err}"
+    from ..guards import GuardError
+
+    # a bad input and a trial stopped by a runtime guard carry their own one line
+    text = str(err) if isinstance(err, (ConfigError, GuardError)) else \
+        f"{type(err).__name__}: {err}"
     return " ".join(text.split()) or type(err).__name__
 
 
