@@ -50,9 +50,13 @@ MESH_SLACK = 1e-3        # m of rack slip on the pinion (the soft equality holds
 PRESSURE_FACTOR = 2.0    # on the bound of what the source and the energy can make
 KE_FACTOR = 1.5          # kinetic energy over the energy that came in
 E_FLOOR = 1.0            # J: absolute slack of the energy checks (a ram draws ~10 kJ)
-# The energy balance's tolerances, as shares of the energy drawn (see TrialGuard;
-# bench/bench_guards.py measures the residuals on the validation cases: at most 0.05 %
-# hydraulic and 0.6 % mechanical, where the rammer and shell come to rest on soft stops).
+# The energy balance's tolerances, as shares of the energy that came in.  Measured
+# (bench/bench_guards.py --balance) on the 26 validation cases (rammer_mj.validation, ram
+# and cycle): hydraulic residual ≤ 3e-5, mechanical energy made ≤ 6e-6 (the mechanical
+# residual is otherwise positive, up to 1.1e-3: the soft stops' impacts); the smallest
+# divergence met, the rotary V_G = 0.0044 at 0.1 ms, made 4.4 % in 0.4 s; a step right at
+# the step check's limit (a rotor of 1e-10 kg·m² at 0.055 ms) makes 1.3 % in the opening
+# transient and then holds: stable, if not yet accurate, so it passes.
 TOL_HYDRAULIC = 0.02
 TOL_MECHANICAL = 0.02
 

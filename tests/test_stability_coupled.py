@@ -6,9 +6,18 @@ against where the trial really diverges, found by running it."""
 import numpy as np
 import pytest
 
+import rammer_mj.guards as guards
 import rammer_mj.simulation as sim_mod
 from rammer_mj import ConfigError, check_timestep, load_config, step_limits
 from rammer_mj.coupled_step import CoupledStep
+from rammer_mj.guards import GuardError
+
+
+@pytest.fixture(autouse=True)
+def _rack_held(monkeypatch):
+    """The 1e-10 kg·m² rotor slips 17 mm on its rack at every step (the mesh guard refuses
+    it: tests/test_guards.py); here only the coupled step's stability is under test."""
+    monkeypatch.setattr(guards, "MESH_SLACK", float("inf"))
 
 # (overrides, what makes the coupled step stiff): issue 9's instances and their kin
 UNSTABLE_AT_01MS = {
@@ -22,12 +31,18 @@ UNSTABLE_AT_01MS = {
 def _run(over, dt, duration=0.3):
     cfg = load_config(overrides={**over, "control.mode": "ram", "solver.timestep": dt,
                                  "solver.duration": duration})
-    return sim_mod.Simulation(cfg).run()
+    try:
+        return sim_mod.Simulation(cfg).run()
+    except GuardError:   # the runtime guards stopped it: nonsense caught
+        return None
 
 
 def _wrong(r, ref) -> bool:
-    """The trial is nonsense against a converged one: not finite, or a pressure or a speed
-    more than 20 % of its peak away from it anywhere (a divergence, a lasting oscillation)."""
+    """The trial is nonsense against a converged one: stopped by a runtime guard, not finite,
+    or a pressure or a speed more than 20 % of its peak away from it anywhere (a divergence,
+    a lasting oscillation)."""
+    if r is None:
+        return True
     t = ref["t"]
     for col, floor in (("p1", 1e5), ("p2", 1e5), ("v_rammer", 0.05), ("v_shell", 0.05)):
         y = r[col]
