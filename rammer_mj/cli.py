@@ -14,7 +14,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from .config import PARAMS, ConfigError, load_config
+from .config import PARAMS, ConfigError, _echo, load_config
 from .guards import EXIT_GUARD, GuardError
 from .output import out_arg
 from .results import check_out_dir
@@ -36,8 +36,8 @@ class _SetAction(argparse.Action):
     def __call__(self, parser, namespace, value, option_string=None):
         if "=" not in value:
             raise argparse.ArgumentError(
-                self, f"{value!r} has no '='; write KEY=VALUE as one word, "
-                      f"e.g. --set {value.strip() or 'mechanics.elevation_deg'}=<value>")
+                self, f"{_echo(repr(value))} has no '='; write KEY=VALUE as one word, "
+                      f"e.g. --set {_echo(value.strip()) or 'mechanics.elevation_deg'}=<value>")
         setattr(namespace, self.dest, [*(getattr(namespace, self.dest) or []), value])
 
 

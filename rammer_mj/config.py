@@ -203,13 +203,24 @@ def _flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
     return flat
 
 
+# A key or value is echoed up to this many characters (issue 9 §4: a 100,000-character key)
+_ECHO = 60
+
+
+def _echo(text: str) -> str:
+    return text if len(text) <= _ECHO else f"{text[:_ECHO - 3]}... ({len(text):,} characters)"
+
+
 def _unknown(key: str) -> ConfigError:
+    if len(key) > 2 * _ECHO:   # no key is that long; difflib on it would take seconds
+        return ConfigError(f"config: unknown key {_echo(key)}; see `rammer-mj keys` for the list",
+                           _echo(key))
     near = difflib.get_close_matches(key, list(_BY_KEY), n=1, cutoff=0.5)
     if not near:  # a misspelt section with a right name, e.g. "mechanic.clearance"
         tail = key.rsplit(".", 1)[-1]
         near = [k for k in _BY_KEY if k.rsplit(".", 1)[-1] == tail][:1]
     hint = f"did you mean {near[0]}?" if near else "see `rammer-mj keys` for the list"
-    return ConfigError(f"config: unknown key {key}; {hint}", key)
+    return ConfigError(f"config: unknown key {_echo(key)}; {hint}", key)
 
 
 def _show(value: Any) -> str:
@@ -295,11 +306,93 @@ def _cross_check(v: Mapping[str, Any]) -> None:
             f"solver.timestep; use solver.duration ≥ {10 * v['solver.timestep']:g} s",
             "solver.duration")
     _check_control(v)
+    _check_derived(v)
+    _check_steps(v)
     if v["rotary.tank_pressure"] < v["hydraulics.vapour_pressure"]:
         raise ConfigError(
             f"config: rotary.tank_pressure = {v['rotary.tank_pressure']:g} Pa is below "
             f"hydraulics.vapour_pressure; use at least {v['hydraulics.vapour_pressure']:g} Pa",
             "rotary.tank_pressure")
+
+
+# --- issue 9 §2, §4: derived quantities and the number of steps ------------------------
+
+# The smallest values the model takes of the keys it divides by (a range's open 0 lets
+# 1e-320 through, and 1/m_s, J/i² overflow): below these a trial means nothing anyway.
+FLOORS = {
+    "mechanics.rammer_mass": (1e-3, "kg"),
+    "ammunition.projectile_mass": (1e-3, "kg"),
+    "rotary.pinion_radius": (1e-3, "m"),
+    "rotary.rotor_inertia": (1e-12, "kg·m²"),   # MuJoCo refuses a body inertia below 1e-15
+    "linear.piston_diameter": (1e-3, "m"),      # the model's piston is drawn 0.1 mm inside it
+    "linear.rod_diameter": (1e-4, "m"),
+}
+# A trial takes at most this many steps (solver.duration / solver.timestep): about five
+# minutes of one core at ~50 µs a step; memory is bounded apart from it (rammer_mj.guards).
+MAX_STEPS = 5_000_000
+# The model's fixed parts behind the rammer's start need linear.stroke + clearance beyond this
+BED_MIN = 0.115  # m (rammer_mj.model: bed from −δx − h − 0.16 m to the tray's rear at −0.275 m)
+
+
+def _check_derived(v: Mapping[str, Any]) -> None:
+    """Values in range whose derived quantities break the model (issue 9 §4): tiny masses,
+    radii and inertias, a stroke with no room for the rammer's bed, a tank pressure above the
+    supply; and a backstop: every quantity the engines divide by must be finite."""
+    for key, (floor, unit) in FLOORS.items():
+        x = v[key]
+        if x < floor:
+            raise ConfigError(
+                f"config: {key} = {x:g} {unit} is too small for the model (at least {floor:g} "
+                f"{unit}: masses, areas and the reflected inertia are divided by it); use "
+                f"{key} ≥ {floor:g}, e.g. the default {_BY_KEY[key].default:g}", key)
+    room = v["linear.stroke"] + v["mechanics.clearance"]
+    if room <= BED_MIN:
+        raise ConfigError(
+            f"config: linear.stroke + mechanics.clearance = {room:g} m leaves no room for the "
+            f"model's rammer bed (it needs more than {BED_MIN:g} m); use a longer linear.stroke",
+            "linear.stroke")
+    if v["motor"] == "rotary" and v["rotary.tank_pressure"] >= v["source.pressure_mean"]:
+        raise ConfigError(
+            f"config: rotary.tank_pressure = {v['rotary.tank_pressure']:g} Pa is not below the "
+            f"supply (source.pressure_mean = {v['source.pressure_mean']:g} Pa), so no oil could "
+            f"drive the motor; use rotary.tank_pressure < {v['source.pressure_mean']:g} Pa",
+            "rotary.tank_pressure")
+    D, d = v["linear.piston_diameter"], v["linear.rod_diameter"]
+    i, J, m_r = v["rotary.pinion_radius"], v["rotary.rotor_inertia"], v["mechanics.rammer_mass"]
+    k, m_s = v["mechanics.linkage_stiffness"], v["ammunition.projectile_mass"]
+    S1, S2 = D * D, D * D - d * d                     # ∝ the areas of eq. 9
+    V = v["rotary.displacement"]
+    derived = (
+        ("linear.rod_diameter", _div(S2, S1)),
+        ("linear.C02", _div(S2 * S2, v["linear.C02"])),   # S2²/C02: the hydraulic spring
+        ("linear.C01", _div(S1 * S1, v["linear.C01"])),
+        ("rotary.C1", _div(V * V, v["rotary.C1"])),
+        ("rotary.C2", _div(V * V, v["rotary.C2"])),
+        ("rotary.rotor_inertia", _div(J + m_r * i * i, i * i)),   # eq. 24 at the rack
+        ("mechanics.linkage_stiffness", _div(k, min(m_s, m_r))),
+    )
+    for key, x in derived:
+        if not (math.isfinite(x) and x > 0.0):
+            raise ConfigError(
+                f"config: {key} = {v[key]:g} makes a derived quantity of the model "
+                f"{'infinite' if x else 'zero'} (areas, hydraulic springs, reflected inertia); "
+                "use a value of ordinary size", key)
+
+
+def _div(a: float, b: float) -> float:
+    return a / b if b != 0.0 else math.inf
+
+
+def _check_steps(v: Mapping[str, Any]) -> None:
+    """At most MAX_STEPS steps a trial (issue 9 §2): "auto" is checked once resolved."""
+    dt, t_max = v["solver.timestep"], v["solver.duration"]
+    if dt == AUTO or t_max / dt <= MAX_STEPS * (1 + 1e-9):
+        return
+    raise ConfigError(
+        f"config: solver.duration / solver.timestep = {t_max:g} s / {dt:g} s is "
+        f"{t_max / dt:.3g} steps, more than the {MAX_STEPS:.0e} a trial may take; use "
+        f"solver.timestep ≥ {t_max / MAX_STEPS:.2g} s (or \"auto\"), or solver.duration ≤ "
+        f"{MAX_STEPS * dt:.3g} s", "solver.timestep")
 
 
 def _check_control(v: Mapping[str, Any]) -> None:
@@ -505,11 +598,11 @@ def parse_override(text: str) -> tuple[str, Any]:
     The value is read as a TOML value; a bare word (``motor=rotary``) is a string.
     """
     if "=" not in text:
-        raise ConfigError(f"--set {text!r} has no '='; write --set KEY=VALUE, "
+        raise ConfigError(f"--set {_echo(repr(text))} has no '='; write --set KEY=VALUE, "
                           "e.g. --set mechanics.elevation_deg=45")
     key, raw = (s.strip() for s in text.split("=", 1))
     if not key:
-        raise ConfigError(f"--set {text!r} has no key; write --set KEY=VALUE, "
+        raise ConfigError(f"--set {_echo(repr(text))} has no key; write --set KEY=VALUE, "
                           "e.g. --set mechanics.elevation_deg=45")
     if "\n" in raw or "\r" in raw:
         raise ConfigError(f"config: {key} has a line break in its value; give one value "
@@ -529,6 +622,32 @@ def parse_override(text: str) -> tuple[str, Any]:
     return key, value
 
 
+# A configuration file is a regular file of at most this size (issue 9 §4: --config /dev/zero
+# read until memory ran out, a FIFO blocked forever); the full key table is ~3 kB.
+MAX_CONFIG_BYTES = 1 << 20
+
+
+def _read_config_file(p: Path) -> str:
+    """The file's text; a ConfigError for a device, a FIFO, a folder or a huge file."""
+    import stat
+
+    st = p.stat()    # FileNotFoundError, PermissionError: the caller's messages
+    if stat.S_ISDIR(st.st_mode):
+        raise ConfigError(f"config: cannot read {_echo(str(p))}: it is a folder; give a TOML file")
+    if not stat.S_ISREG(st.st_mode):
+        raise ConfigError(f"config: cannot read {_echo(str(p))}: not a regular file (a device or "
+                          "a pipe); give a TOML file")
+    if st.st_size > MAX_CONFIG_BYTES:
+        raise ConfigError(f"config: {_echo(str(p))} is {st.st_size:,} bytes, not a configuration "
+                          f"(at most {MAX_CONFIG_BYTES:,}); check the path")
+    with open(p, "rb") as f:
+        data = f.read(MAX_CONFIG_BYTES + 1)
+    if len(data) > MAX_CONFIG_BYTES:
+        raise ConfigError(f"config: {_echo(str(p))} is more than {MAX_CONFIG_BYTES:,} bytes, not "
+                          "a configuration; check the path")
+    return data.decode("utf-8")
+
+
 def load_config(path: str | Path | None = None,
                 overrides: Mapping[str, Any] | Iterable[str] | None = None) -> Config:
     """Read a TOML configuration (or the defaults) and apply overrides.
@@ -540,7 +659,7 @@ def load_config(path: str | Path | None = None,
     if path is not None:
         p = Path(path)
         try:
-            text = p.read_text(encoding="utf-8")
+            text = _read_config_file(p)
         except FileNotFoundError:
             raise ConfigError(f"config: cannot read {p}: no such file; check the path") from None
         except (OSError, UnicodeDecodeError) as err:

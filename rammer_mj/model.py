@@ -10,7 +10,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from .config import Config, load_config
+from .config import Config, ConfigError, load_config
 
 __all__ = ["GRAVITY", "MODEL_PATH", "build_model", "build_spec", "model_path", "Handles"]
 
@@ -169,8 +169,35 @@ def _rotary_drive(spec, cfg, dx, h) -> None:
 
 
 def build_model(config: Config | None = None) -> mujoco.MjModel:
-    """The compiled MjModel for ``config`` (defaults if None)."""
-    return build_spec(config).compile()
+    """The compiled MjModel for ``config`` (defaults if None).
+
+    A configuration that MuJoCo cannot compile is a bad input, never a traceback
+    (issue 9 §4): :func:`compile_error` names the key behind the element.
+    """
+    try:
+        return build_spec(config).compile()
+    except ValueError as err:
+        raise compile_error(err) from None
+
+
+# --- issue 9 §4: MuJoCo's compile errors as one-line refusals ------------------------------
+
+# The model's elements that configuration keys size (build_spec), and those keys.
+_ELEMENT_KEYS = {
+    "rammer_bed": "linear.stroke", "piston": "linear.piston_diameter",
+    "piston_rod": "linear.rod_diameter", "cylinder_barrel": "linear.piston_diameter",
+    "rotor": "rotary.rotor_inertia", "pinion": "rotary.pinion_radius",
+    "pinion_mark": "rotary.pinion_radius", "rammer": "mechanics.rammer_mass",
+    "shell": "ammunition.projectile_mass", "tray": "mechanics.ram_length",
+}
+
+
+def compile_error(err: ValueError) -> ConfigError:
+    """MuJoCo's compile error as a ConfigError naming the key that sizes the element."""
+    text = " ".join(str(err).split()).removeprefix("Error: ")
+    key = next((k for name, k in _ELEMENT_KEYS.items() if f"'{name}'" in text), None)
+    fix = f"change {key}" if key else "check the sizes and masses in the configuration"
+    return ConfigError(f"config: MuJoCo cannot build this device ({text[:160]}); {fix}", key)
 
 
 class Handles:
