@@ -120,7 +120,7 @@ class CoupledStep:
 
         self.cfg = cfg
         if model is None:  # the step is set per evaluation: any number builds the model
-            model = build_model(cfg.replace({"solver.timestep": 1e-4})
+            model = build_model(cfg.replace({"solver.timestep": 1e-4, "solver.duration": 1.0})
                                 if isinstance(cfg["solver.timestep"], str) else cfg)
         m = model
         self.m = m

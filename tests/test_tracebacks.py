@@ -40,7 +40,10 @@ REFUSED = {
 
 
 def _cli(capsys, *args):
-    code = main(list(args))
+    try:
+        code = main(list(args))
+    except SystemExit as stop:   # argparse's usage errors
+        code = stop.code
     cap = capsys.readouterr()
     return code, cap.out, cap.err
 
