@@ -41,7 +41,7 @@ __all__ = ["EXIT_GUARD", "GUARD_EVERY", "GuardError", "MAX_ROWS", "TrialGuard",
            "capture_mujoco_warnings"]
 
 EXIT_GUARD = 4           # `rammer-mj trial`: the run was stopped by a guard (2: bad input)
-GUARD_EVERY = 1000       # steps between the checks (the loop's lists hold at most this many)
+GUARD_EVERY = 2000       # steps between the checks (the loop's lists hold at most this many)
 # Rows kept in memory (88 B each): beyond, the record's stride doubles.  The environment
 # variable exists for the bounded-memory test only, which must fill it in seconds.
 MAX_ROWS = int(os.environ.get("RAMMER_MJ_MAX_ROWS", "200000"))
