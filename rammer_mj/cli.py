@@ -57,26 +57,64 @@ def default_out(kind: str) -> Path:
 
 
 class Progress:
-    """A tqdm bar over simulated time on a terminal (stderr); silent otherwise."""
+    """A tqdm bar on a terminal (stderr), silent otherwise: against the real end of the ram.
+
+    A ram ends at the end position, not at ``solver.duration`` (a cycle's 6 s, where a ram
+    ends near 0.9 s): attached to the running :class:`~rammer_mj.Simulation`, the bar follows
+    the shell's travel toward the end position, then, in a cycle, the rammer's way back,
+    with the simulated time beside it (:func:`progress_words`).
+    """
 
     def __init__(self, total: float, desc: str, enabled: bool | None = None):
         if enabled is None:
             enabled = sys.stderr.isatty()
         self.bar = None
+        self.sim = None
+        self.total = total
         if enabled:
             from tqdm import tqdm
 
-            self.bar = tqdm(total=round(total, 4), desc=desc, unit="s sim", leave=False,
-                            bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.3f}/{total:.3f} s "
-                                       "[{elapsed}<{remaining}]", file=sys.stderr)
+            self.prefix = desc
+            self.bar = tqdm(total=100, desc=desc, leave=False, file=sys.stderr,
+                            bar_format="{desc} {percentage:3.0f}%|{bar}| [{elapsed}]")
+
+    def attach(self, sim) -> None:
+        """Read positions from ``sim`` (called by Simulation.run; again on a retry)."""
+        self.sim = sim
+        self.phase = "ramming"
+        self.x_back = 0.0
+        hd = sim.handles
+        self._i = (hd.shell_qpos, hd.rammer_qpos)
 
     def __call__(self, t: float, t_max: float) -> None:
-        if self.bar is not None:
-            self.bar.update(round(t, 4) - self.bar.n)
+        if self.bar is None:
+            return
+        if self.sim is None:
+            share, words = t / t_max, f"simulated {t:.3f} of {t_max:g} s"
+        else:
+            cfg, q = self.sim.config, self.sim.data.qpos
+            x_s, x_r = float(q[self._i[0]]), float(q[self._i[1]])
+            if self.phase == "ramming" and x_s >= cfg["mechanics.ram_length"]:
+                self.phase, self.x_back = "returning", x_r
+            self.x_back = max(self.x_back, x_r)
+            share, words = progress_words(t, x_s, x_r, cfg["mechanics.ram_length"],
+                                          self.phase, self.x_back)
+        self.bar.n = round(100 * min(max(share, 0.0), 1.0), 1)
+        self.bar.set_description_str(f"{self.prefix}: {words}", refresh=True)
 
     def close(self) -> None:
         if self.bar is not None:
             self.bar.close()
+
+
+def progress_words(t: float, x_s: float, x_r: float, L: float, phase: str,
+                   x_back: float) -> tuple[float, str]:
+    """(share 0…1, words) of a running trial: the shell's way to the end position L, then
+    the rammer's way back from the furthest it got (``x_back``) to its stop."""
+    if phase == "ramming":
+        return x_s / L, f"simulated {t:.3f} s; shell {x_s * 1e3:.0f} of {L * 1e3:.0f} mm"
+    back = 1.0 - x_r / x_back if x_back > 0 else 1.0
+    return back, f"simulated {t:.3f} s; rammed, rammer returning, {x_r * 1e3:.0f} mm from its stop"
 
 
 def _mpa(p: float) -> str:

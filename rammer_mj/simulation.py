@@ -101,6 +101,8 @@ class Simulation:
 
     def run(self, progress: Callable[[float, float], None] | None = None) -> TrialResult:
         cfg, m, d, hd, circuit = self.config, self.model, self.data, self.handles, self.circuit
+        if hasattr(progress, "attach"):   # a progress that reads the live state (cli.Progress)
+            progress.attach(self)
         dt = cfg["solver.timestep"]
         t_max = cfg["solver.duration"]
         L = cfg["mechanics.ram_length"]

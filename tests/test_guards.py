@@ -167,3 +167,26 @@ def test_the_cli_exits_4_with_one_line_and_writes_nothing(tmp_path):
     lines = [ln for ln in p.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1 and "trial stopped at t =" in lines[0]
     assert not out.exists() and p.stdout.strip() == ""
+
+
+def test_progress_follows_the_real_end_of_the_ram():
+    """The CLI's bar: the shell's way to the end position, then the rammer's way back, not
+    a share of solver.duration (a cycle's 6 s, where a ram ends near 0.9 s)."""
+    from rammer_mj.cli import Progress, progress_words
+
+    share, words = progress_words(0.45, 0.825, 0.85, 1.65, "ramming", 0.85)
+    assert share == 0.5 and "shell 825 of 1650 mm" in words and "0.450 s" in words
+    share, words = progress_words(2.0, 0.425, 0.425, 1.65, "returning", 1.7)
+    assert share == 0.75 and "425 mm from its stop" in words
+    seen = []
+
+    class Probe(Progress):
+        def __init__(self):
+            super().__init__(6.0, "cycle", enabled=False)
+
+        def __call__(self, t, t_max):
+            q = self.sim.data.qpos
+            seen.append((t, float(q[self._i[0]])))
+
+    run_trial(load_config(overrides={"solver.duration": 0.5}), progress=Probe())
+    assert seen and all(x > 0 for t, x in seen[1:])   # the live shell position was read
