@@ -190,3 +190,41 @@ def test_progress_follows_the_real_end_of_the_ram():
 
     run_trial(load_config(overrides={"solver.duration": 0.5}), progress=Probe())
     assert seen and all(x > 0 for t, x in seen[1:])   # the live shell position was read
+
+
+@pytest.mark.parametrize("name", list(ISSUE9))
+def test_issue9_instances_on_the_cli_are_refused_or_sane_never_nonsense_with_exit_0(
+        name, capsys, tmp_path):
+    """At the paper's 0.1 ms: refused before the run (exit 2).  With "auto": a sane ram
+    (exit 0: the pressures within the source's reach, speeds of a ram, the rammer within its
+    stops), or stopped by a guard (exit 4) for the rotor too light for its rack."""
+    import json
+
+    from rammer_mj.cli import main
+
+    sets = [a for k, v in ISSUE9[name].items() for a in ("--set", f"{k}={v}")]
+    sets += ["--set", "control.mode=ram", "--set", "solver.duration=0.3"]
+    assert main(["trial", "-q", "--no-plot", "--out", str(tmp_path / "a"), *sets]) == 2
+    code = main(["trial", "-q", "--no-plot", "--out", str(tmp_path / "b"), *sets,
+                 "--set", "solver.timestep=auto"])
+    if name.startswith("rotor"):
+        assert code == EXIT_GUARD and not (tmp_path / "b").exists()
+        assert "rack slipped" in capsys.readouterr().err
+        return
+    assert code == 0
+    s = json.loads((tmp_path / "b" / "summary.json").read_text())
+    assert max(s["p1_max"], s["p2_max"]) < 2 * 4.1e6 and s["v_shell_max"] < 3.0
+    assert s["q_supply_mean"] > 0 and not s["cavitation"]
+
+
+def test_the_issue_s_endless_ram_is_refused_naming_the_keys(capsys):
+    """Issue 9 §2: source 0.2 MPa, 75°, friction 1, 600 s at 0.01 ms (6e7 steps; the CLI
+    reached 15.6 GB) is refused before anything runs."""
+    from rammer_mj.cli import main
+
+    code = main(["trial", "--set", "source.pressure_mean=2e5", "--set",
+                 "source.pressure_amplitude=0", "--set", "mechanics.elevation_deg=75", "--set",
+                 "mechanics.tray_friction=1", "--set", "solver.duration=600", "--set",
+                 "solver.timestep=1e-5"])
+    err = capsys.readouterr().err
+    assert code == 2 and "solver.duration" in err and "solver.timestep" in err

@@ -14,7 +14,8 @@ series and the summary, independently of the guards' code:
   within solver.duration / solver.timestep, suspect ⇔ warnings).
 
 Bounded for CI: EXAMPLES examples (``RAMMER_MJ_HYPOTHESIS_EXAMPLES`` raises it), short
-trials (solver.duration ≤ 0.25 s), both control modes, derandomized so CI is repeatable.
+trials (solver.duration ≤ 1 s, at most MAX_TEST_STEPS steps), both control modes,
+derandomized so CI is repeatable.
 """
 
 import math
@@ -28,8 +29,12 @@ from hypothesis import strategies as st
 from rammer_mj import ConfigError, load_config, run_trial
 from rammer_mj.config import PARAMS
 from rammer_mj.guards import GuardError
+from rammer_mj.stability import resolve_timestep
 
 EXAMPLES = int(os.environ.get("RAMMER_MJ_HYPOTHESIS_EXAMPLES", "40"))
+# A drawn configuration may resolve to a tiny step (linear.C01 = 1e-15: 56 ns, 0.9 M steps
+# for 0.05 s, a minute): accepted and valid, but not run here.
+MAX_TEST_STEPS = 20_000
 _SKIP = {"solver.timestep", "solver.duration", "control.mode"}   # drawn on their own
 _KEYS = [p for p in PARAMS if p.key not in _SKIP]
 
@@ -59,7 +64,7 @@ def configurations(draw):
     params = draw(st.lists(st.sampled_from(_KEYS), max_size=5, unique_by=lambda p: p.key))
     over = {p.key: draw(_value(p)) for p in params}
     over["control.mode"] = draw(st.sampled_from(["ram", "cycle"]))
-    over["solver.duration"] = draw(st.sampled_from([0.05, 0.15, 0.25]))
+    over["solver.duration"] = draw(st.sampled_from([0.05, 0.25, 1.0]))
     over["solver.timestep"] = draw(st.one_of(
         st.just("auto"), st.floats(-5.0, -3.0).map(lambda e: float(f"{10.0 ** e:.2g}"))))
     return over
@@ -109,7 +114,11 @@ def _check_invariants(r, cfg) -> None:
 @given(configurations())
 def test_any_valid_configuration_is_refused_cleanly_or_passes_the_invariants(over):
     try:
-        cfg = load_config(overrides=over)
+        cfg = resolve_timestep(load_config(overrides=over))
+        steps = cfg["solver.duration"] / cfg["solver.timestep"]
+        if steps > MAX_TEST_STEPS:   # a stiff configuration's tiny step: minutes, not CI's
+            event("accepted, not run: more than MAX_TEST_STEPS steps")
+            return
         r = run_trial(cfg)
     except ConfigError as err:
         msg = str(err)
