@@ -8,8 +8,8 @@ and the step check against the measured onset of instability.  One process; prin
 
 ``cost`` runs each trial with the guards on and with a stand-in that only records (the
 lists the trial kept before the guards, no checks), interleaved, best of ``--repeat``:
-the ratio is what the guards cost a step.  ``onset`` runs each configuration at 1.6 ms,
-0.8 ms, … until the trial is right (no guard stops it and it is within 20 % of peak of a
+the ratio is what the guards cost a step.  ``onset`` runs each configuration at 10 ms,
+5 ms, … until the trial is right (no guard stops it and it is within 20 % of peak of a
 run at an eighth of the check's step everywhere), and prints the check's limit beside
 the last step that was wrong.
 """
@@ -172,6 +172,9 @@ def _wrong(r, ref) -> bool:
     return False
 
 
+START = 1e-2   # s: the largest step solver.timestep takes
+
+
 def onset() -> None:
     sim_mod.check_timestep = step_limits           # let every step run
     guards.MESH_SLACK = float("inf")               # the light rotor: its stability only
@@ -183,10 +186,10 @@ def onset() -> None:
         which = min((lim.dt_eq16, "eq. 16"), (lim.dt_rk4, "RK4"), (lim.dt_pulsation, "pulse"),
                     (lim.dt_contact, "linkage"), (lim.dt_coupled, "coupled"))[1]
         ref = _run(over, check / 8)
-        dt = 1.6e-3
+        dt = START
         while _wrong(_run(over, dt), ref) and dt > check / 64:
             dt /= 2
-        last_wrong = 2 * dt if dt < 1.6e-3 else None
+        last_wrong = 2 * dt if dt < START else None
         text = f"{dt * 1e3:.3g}–{last_wrong * 1e3:.3g}" if last_wrong else f"> {dt * 1e3:.3g}"
         ratio = f"{last_wrong / check:11.2f}" if last_wrong else "        n/a"
         print(f"{name:28s} {check * 1e3:9.4f} {which:>10s} {text:>17s} {ratio}")

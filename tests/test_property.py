@@ -13,9 +13,10 @@ series and the summary, independently of the guards' code:
 - a summary consistent with itself (rammed ⇔ a verdict, t_ram within the run, the steps
   within solver.duration / solver.timestep, suspect ⇔ warnings).
 
-Bounded for CI: EXAMPLES examples (``RAMMER_MJ_HYPOTHESIS_EXAMPLES`` raises it), short
+Bounded for CI: EXAMPLES examples (``RAMMER_MJ_HYPOTHESIS_EXAMPLES=N`` asks for N new
+random ones), short
 trials (solver.duration ≤ 1 s, at most MAX_TEST_STEPS steps), both control modes,
-derandomized so CI is repeatable.
+derandomized in CI so it is repeatable.
 """
 
 import math
@@ -31,7 +32,9 @@ from rammer_mj.config import PARAMS
 from rammer_mj.guards import GuardError
 from rammer_mj.stability import resolve_timestep
 
-EXAMPLES = int(os.environ.get("RAMMER_MJ_HYPOTHESIS_EXAMPLES", "40"))
+EXAMPLES = int(os.environ.get("RAMMER_MJ_HYPOTHESIS_EXAMPLES", "100"))
+# CI repeats the same examples; a longer local search (the variable set) draws new ones
+DERANDOMIZE = "RAMMER_MJ_HYPOTHESIS_EXAMPLES" not in os.environ
 # A drawn configuration may resolve to a tiny step (linear.C01 = 1e-15: 56 ns, 0.9 M steps
 # for 0.05 s, a minute): accepted and valid, but not run here.
 MAX_TEST_STEPS = 20_000
@@ -109,7 +112,7 @@ def _check_invariants(r, cfg) -> None:
     assert s["suspect"] == bool(s["warnings"])
 
 
-@settings(max_examples=EXAMPLES, deadline=timedelta(seconds=60), derandomize=True,
+@settings(max_examples=EXAMPLES, deadline=timedelta(seconds=60), derandomize=DERANDOMIZE,
           database=None, suppress_health_check=[HealthCheck.too_slow])
 @given(configurations())
 def test_any_valid_configuration_is_refused_cleanly_or_passes_the_invariants(over):
