@@ -100,6 +100,13 @@ class GuardError(RuntimeError):
         super().__init__(message)
         self.check, self.t, self.timestep, self.retry = check, t, timestep, retry
 
+    def __reduce__(self):   # across a process pool: the keywords too
+        return (_guard_error, (str(self), self.check, self.t, self.timestep, self.retry))
+
+
+def _guard_error(message, check, t, timestep, retry):
+    return GuardError(message, check=check, t=t, timestep=timestep, retry=retry)
+
 
 class TrialGuard:
     """The checks of one trial and its bounded record.

@@ -228,3 +228,12 @@ def test_the_issue_s_endless_ram_is_refused_naming_the_keys(capsys):
                  "solver.timestep=1e-5"])
     err = capsys.readouterr().err
     assert code == 2 and "solver.duration" in err and "solver.timestep" in err
+
+
+def test_a_guard_error_crosses_a_process_pool_whole():
+    import pickle
+
+    err = pickle.loads(pickle.dumps(GuardError("trial stopped at t = 1 s: x", check="energy",
+                                               t=1.0, timestep=1e-4, retry=False)))
+    assert (str(err), err.check, err.t, err.timestep, err.retry) == \
+        ("trial stopped at t = 1 s: x", "energy", 1.0, 1e-4, False)
