@@ -205,14 +205,17 @@ def test_second_ram_keeps_the_previous_run_and_clear_removes_it(app):
         assert app.previous is first and app.current is not first
         assert "60°" in app.current.label and "0°" in app.previous.label
         assert app.current.summary["t_ram"] != first.summary["t_ram"]
-        data = app.plotset.data("velocity", 0.2)
-        assert np.isfinite(data[1]).any() and np.isfinite(data[3]).any()   # both runs drawn
+        data = dict(zip(app.plotset.labels("velocity"), app.plotset.data("velocity", 0.2),
+                        strict=True))
+        shell, prev = "shell velocity v_s", "shell velocity v_s, prev."
+        assert np.isfinite(data[shell]).any() and np.isfinite(data[prev]).any()  # both drawn
         assert "previous" in app.readout.content
         assert app.clear_button.disabled is False
         app.clear_previous()
         assert app.previous is None and app.clear_button.disabled
-        data = app.plotset.data("velocity", 0.2)
-        assert np.isnan(data[3]).all() and np.isnan(data[4]).all()
+        data = dict(zip(app.plotset.labels("velocity"), app.plotset.data("velocity", 0.2),
+                        strict=True))
+        assert np.isnan(data[prev]).all() and np.isnan(data["rammer velocity v_r, prev."]).all()
         assert "previous" not in app.readout.content
     finally:
         app.set_input("elevation", "0")
@@ -230,10 +233,13 @@ def test_a_ram_that_fails_says_not_rammed(app):
         assert app.current.t_end == pytest.approx(s["t_end"])
         data = app.plotset.data("velocity", 1.0)
         assert "t_ram" not in app.plotset.marks                 # no end-position marker
-        # x, 2 current, 2 previous, "now", and a reversal marker if the cycle reversed
-        marks = len(app.plotset.marks)
-        assert marks == (s["t_reverse"] is not None)
-        assert len(data) == 6 + marks and len(app.plotset.series("velocity")) == 6 + marks
+        # x, the distributor's shades, 2 current, 2 previous, "now", and the markers of
+        # what happened: the clearance taken up, the reversal (the timeout) if it reversed
+        marks = app.plotset.marks
+        assert marks == tuple(m for m in ("t_engage", "t_reverse", "cycle_time")
+                              if s.get(m) is not None)
+        n = 6 + len(marks) + len(app.plotset.shades)
+        assert len(data) == n and len(app.plotset.series("velocity")) == n
     finally:
         app.set_input("pressure", "3.9")
 

@@ -28,11 +28,8 @@ import sys
 import threading
 import time
 import traceback
-from dataclasses import dataclass
 from typing import Any
 
-import mujoco
-import numpy as np
 import viser
 
 import rammer_mj
@@ -40,62 +37,30 @@ from rammer_mj import Config, ConfigError
 
 from . import guard
 from .cameras import PANEL_WIDTH, TabCameras
-from .fields import ADVANCED_FIELDS, FIELDS, Field, FieldError, check_viewer_limits, explain
+from .cone import ConeView
+from .fields import (
+    ADVANCED_FIELDS,
+    ALL_FIELDS,
+    CONTROL_FIELDS,
+    FIELDS,
+    MODE_HINT,
+    MODES,
+    Field,
+    FieldError,
+    check_viewer_limits,
+    explain,
+)
 from .playback import Playback
-from .plots import KINDS, PlotSet, RunCurves, empty_data, scales_config, series_config
+from .plots import KINDS, PlotSet, empty_data, key_html, scales_config, series_config
 from .ramjob import Progress, RamJob
-from .readout import clock_html, readout_html, status_html, verdict_colour
+from .readout import clock_html, identity, is_suspect, readout_html, status_html, verdict_colour
+from .runs import NO_MOMENT, Run, Stats, label, make_run, moments
 from .scene import DeviceScene
 
 __all__ = ["ADVANCED_FIELDS", "FIELDS", "Field", "Run", "ViewerApp", "verdict_colour"]
 
 EMPTY_RANGES = {"velocity": (-0.15, 3.15), "pressure": (-0.2, 4.2), "force": (-0.2, 4.2)}
 APPLY_DELAY = 0.35         # s of no typing before a typed value is applied
-
-
-@dataclass
-class Run:
-    """A finished trial, ready to play back."""
-
-    config: Config
-    result: Any
-    model: mujoco.MjModel
-    qpos: np.ndarray
-    t: np.ndarray
-    t_end: float
-    label: str
-    curves: RunCurves
-
-    @property
-    def summary(self) -> dict[str, Any]:
-        return self.result.summary
-
-    @property
-    def dt(self) -> float:
-        return float(self.config["solver.timestep"])
-
-    def index(self, t: float) -> int:
-        """The recorded sample nearest to playback time ``t`` (any recording rate)."""
-        k = int(np.searchsorted(self.t, float(t)))
-        if k <= 0:
-            return 0
-        if k >= len(self.t):
-            return len(self.t) - 1
-        return k if self.t[k] - t < t - self.t[k - 1] else k - 1
-
-
-@dataclass
-class Stats:
-    """Counters for the benchmark and the tests."""
-
-    frames: int = 0                       # pose updates sent
-    render_seconds: float = 0.0           # server time spent sending them (and GUI, plots)
-    click_time: float | None = None       # perf_counter() when Ram was accepted
-    run_ready_time: float | None = None   # the trial's result is in the scene
-    first_frame_time: float | None = None  # the first played frame of the newest run
-    rams: int = 0
-    cancelled: int = 0
-    framings: int = 0
 
 
 class ViewerApp(Playback):
@@ -144,7 +109,8 @@ class ViewerApp(Playback):
         server.scene.add_light_hemisphere("/lights/hemisphere", sky_color=(255, 255, 255),
                                           ground_color=(95, 95, 85), intensity=1.2)
         self.scene = DeviceScene(server, model)
-        self.scene.mark_end_position(self.base_config["mechanics.ram_length"])
+        self.cone = ConeView(server)
+        self._mark(self.base_config)
         self.cameras = TabCameras(server, model, self.base_config)
         self._build_gui()
         self._loop_thread: threading.Thread | None = None
@@ -174,6 +140,12 @@ class ViewerApp(Playback):
                 guard.choice(("linear", "rotary")))
             for f in FIELDS:
                 self._add_field(f)
+            with gui.add_folder("Cycle", expand_by_default=True):
+                self.mode_input = allow(gui.add_dropdown(
+                    "Mode", MODES, initial_value=cfg["control.mode"], hint=MODE_HINT),
+                    guard.choice(MODES))
+                for f in CONTROL_FIELDS:
+                    self._add_field(f)
             with gui.add_folder("Advanced", expand_by_default=False):
                 for f in ADVANCED_FIELDS:
                     self._add_field(f)
@@ -201,6 +173,11 @@ class ViewerApp(Playback):
                                            initial_value=0.0, disabled=True,
                                            hint="drag to any moment of the ram")
             allow(self.scrubber, lambda v: guard.number(0.0, float(self.scrubber.max))(v))
+            self.jump_input = gui.add_dropdown(
+                "Jump to", (NO_MOMENT,), initial_value=NO_MOMENT, disabled=True,
+                hint="show a moment of the run, paused: the end position, the band deepest "
+                     "in the cone, the reversal, the cycle's end")
+            allow(self.jump_input, lambda v: isinstance(v, str) and v in self.jump_input.options)
             self.clock = gui.add_html(clock_html(None, 0.0))
         # The curves in a panel of their own on the left, the controls on the right:
         # the 3D view between them, covered by neither, everything visible at once.
@@ -209,12 +186,15 @@ class ViewerApp(Playback):
         self.plot_panel = gui.add_panel()
         with self.plot_panel.add_tab("Curves", viser.Icon.CHART_LINE):
             self.plots = {}
+            self.keys: dict[str, Any] = {}
             for kind, (title, _req, _opt) in KINDS.items():
                 self.plots[kind] = gui.add_uplot(
                     empty_data(kind), series_config(kind), title=title,
                     scales=scales_config(1.0, EMPTY_RANGES[kind]),
-                    axes=({"label": "t (s)"}, {}), legend={"show": True, "live": False},
-                    aspect=1.9)
+                    axes=({"label": "t (s)"}, {}), legend={"show": False},
+                    aspect=2.1)
+                self.keys[kind] = gui.add_html(key_html(kind, None))
+            self.keys["events"] = gui.add_html(key_html("events", None))
             self.clear_button = allow(gui.add_button(
                 "Clear previous run", icon=viser.Icon.TRASH, disabled=True, color="gray"),
                 guard.button)
@@ -223,6 +203,10 @@ class ViewerApp(Playback):
         self.frame_button = allow(gui.add_button(
             "Frame the device", icon=viser.Icon.FOCUS_CENTERED, color="gray",
             hint="point this tab's camera at the whole device"), guard.button)
+        self.close_up_button = allow(gui.add_button(
+            "Close-up of the cone", icon=viser.Icon.ZOOM_IN, color="gray",
+            hint="this tab's camera on the driving band and the forcing cone, from the side"),
+            guard.button)
 
         self.ram_button.on_click(lambda ev: self.request_ram(client=ev.client))
         self.cancel_button.on_click(lambda ev: self.cancel_ram())
@@ -230,6 +214,7 @@ class ViewerApp(Playback):
         self.restart_button.on_click(lambda ev: self.restart())
         self.clear_button.on_click(lambda ev: self.clear_previous())
         self.frame_button.on_click(lambda ev: self.frame_device(ev.client))
+        self.close_up_button.on_click(lambda ev: self.frame_device(ev.client, "cone"))
 
         @self.speed_input.on_update
         def _(ev) -> None:
@@ -242,7 +227,13 @@ class ViewerApp(Playback):
                 return  # the playback loop moved it
             self.seek(float(self.scrubber.value))
 
+        @self.jump_input.on_update
+        def _(ev) -> None:
+            if ev.client is not None:
+                self.jump(str(self.jump_input.value))
+
         self.motor_input.on_update(self._on_input)
+        self.mode_input.on_update(self._on_input)
 
     def _add_field(self, f: Field) -> None:
         handle = self.guard.allow(
@@ -264,7 +255,10 @@ class ViewerApp(Playback):
         motor = str(self.motor_input.value)
         if motor != self.base_config["motor"]:
             values["motor"] = motor
-        boxes = [*FIELDS, *ADVANCED_FIELDS]
+        mode = str(self.mode_input.value)
+        if mode != self.base_config["control.mode"]:
+            values["control.mode"] = mode
+        boxes = list(ALL_FIELDS)
         if self._last_field in boxes:    # the box just typed in speaks first
             boxes.remove(self._last_field)
             boxes.insert(0, self._last_field)
@@ -293,8 +287,8 @@ class ViewerApp(Playback):
             return  # set by the program (set_input calls apply_inputs itself)
         self._last_field = self._field_of.get(id(event.target))
         # Typing sends every keystroke: apply once the typing has paused.
-        self._apply_due = time.monotonic() + (0.0 if event.target is self.motor_input
-                                              else APPLY_DELAY)
+        self._apply_due = time.monotonic() + (
+            0.0 if event.target in (self.motor_input, self.mode_input) else APPLY_DELAY)
 
     def apply_inputs(self) -> Config | None:
         """Check the boxes; show the device at the new configuration, or the error.
@@ -312,7 +306,7 @@ class ViewerApp(Playback):
             self.playing = False
             self._scene_run = None
             self.scene.show(model)
-            self.scene.mark_end_position(cfg["mechanics.ram_length"])
+            self._mark(cfg)
             self._update_play_button()
             self.cameras.set_device(model, cfg)
         if not self.busy:
@@ -320,13 +314,32 @@ class ViewerApp(Playback):
         return cfg
 
     def set_input(self, name: str, value: Any) -> Config | None:
-        """Type into one box as a user would (``"motor"`` or a field name) and apply it."""
+        """Type into one box as a user would (``"motor"``, ``"mode"`` or a field name) and
+        apply it."""
         if name == "motor":
             self.motor_input.value = value
+        elif name == "mode":
+            self.mode_input.value = value
         else:
             self.inputs[name].value = str(value)
-            self._last_field = next(f for f in (*FIELDS, *ADVANCED_FIELDS) if f.name == name)
+            self._last_field = next(f for f in ALL_FIELDS if f.name == name)
         return self.apply_inputs()
+
+    def jump(self, moment: str) -> bool:
+        """Show a named moment of the current run (:func:`viewer.runs.moments`), paused."""
+        run = self.current
+        times = moments(run) if run is not None else {}
+        if moment in times:
+            self.seek(times[moment])
+        with self.server.atomic():
+            self.jump_input.value = NO_MOMENT
+        return moment in times
+
+    def _mark(self, cfg: Config) -> None:
+        """The end position's disc and the cone's mark for the scene's model."""
+        self.scene.mark_end_position(cfg["mechanics.ram_length"])
+        self.cone.sync(self.scene, cfg["mechanics.ram_length"])
+        self.cone.update(None, None)
 
     # ------------------------------------------------------------- ram
 
@@ -371,17 +384,7 @@ class ViewerApp(Playback):
         return True
 
     def _describe(self, cfg: Config) -> str:
-        return f"{cfg['motor']} motor, {cfg['mechanics.elevation_deg']:g}°"
-
-    def _label(self, cfg: Config, other: Config | None) -> str:
-        """Short name of a run: motor and elevation, plus what differs from ``other``."""
-        parts = [cfg["motor"], f"{cfg['mechanics.elevation_deg']:g}°"]
-        if other is not None:
-            for f in (*FIELDS[1:], *ADVANCED_FIELDS):
-                if cfg[f.key] != other[f.key]:
-                    unit = f" {f.unit}" if f.unit else ""
-                    parts.append(f"{f.name} {f.show(cfg[f.key])}{unit}")
-        return ", ".join(parts)
+        return f"{cfg['motor']} motor, {cfg['mechanics.elevation_deg']:g}°, {identity(cfg)}"
 
     def _on_progress(self, p: Progress) -> None:
         if self._stop.is_set():
@@ -393,21 +396,14 @@ class ViewerApp(Playback):
                 self.progress.value = float(min(max(100.0 * p.fraction, 0.0), 100.0))
             self._set_status(f"Ramming: {self._describe(cfg)}: {p.text()}", "busy")
 
-    def _make_run(self, cfg: Config, result: Any) -> Run:
-        qpos = np.asarray(result.qpos, dtype=float)
-        label = self._label(cfg, None)
-        curves = RunCurves.from_result(result, label)
-        t = np.asarray(result.series["t"], dtype=float)
-        return Run(cfg, result, result.model, qpos, t, curves.t_end, label, curves)
-
     def _relabel(self) -> None:
         """Name the current and the previous run by what tells them apart."""
         cur, prev = self.current, self.previous
         if cur is not None:
-            cur.label = self._label(cur.config, prev.config if prev else None)
+            cur.label = label(cur.config, prev.config if prev else None)
             cur.curves.label = cur.label
         if prev is not None:
-            prev.label = self._label(prev.config, cur.config if cur else None)
+            prev.label = label(prev.config, cur.config if cur else None)
             prev.curves.label = prev.label
 
     def _finish_ram(self, job: RamJob) -> None:
@@ -430,7 +426,7 @@ class ViewerApp(Playback):
                                               file=sys.stderr)
                     self._set_status(f"the ram failed ({type(err).__name__}: {err})", "error")
             else:
-                self._show_run(self._make_run(job.config, job.result))
+                self._show_run(make_run(job.config, job.result))
         except Exception as err:  # noqa: BLE001 - keep serving, say what happened
             traceback.print_exc(file=sys.stderr)
             self._set_status(f"the ram's result could not be shown ({type(err).__name__})",
@@ -457,7 +453,7 @@ class ViewerApp(Playback):
             self._dirty = True
             self._last_tick = time.perf_counter()
             self.scene.show(run.model, run.qpos[0])
-            self.scene.mark_end_position(run.config["mechanics.ram_length"])
+            self._mark(run.config)
             self._scene_run = run
             self.cameras.set_device(run.model, run.config)
             self.stats.rams += 1
@@ -465,31 +461,39 @@ class ViewerApp(Playback):
             self._refresh_plots(full=True)
             self.scrubber.max = max(math.ceil(run.t_end * 1e3) / 1e3, 1e-3)
             self.scrubber.disabled = False
+            self.jump_input.options = (NO_MOMENT, *moments(run))
+            self.jump_input.value = NO_MOMENT
+            self.jump_input.disabled = False
             self.readout.content = readout_html(self.current, self.previous)
             self.clear_button.disabled = self.previous is None
             self._update_play_button()
         s = run.summary
+        who = identity(run.config)
         if s.get("rammed"):
             msg = (f"Rammed in {s['t_ram']:.3f} s at {s['v_shell_end']:.2f} m/s "
-                   f"({s.get('verdict')}); playing at {self.speed:g}×.")
+                   f"({s.get('verdict')}); playing at {self.speed:g}×. {who}.")
             if s.get("outcome"):
                 msg = f"{str(s['outcome']).capitalize()}. " + msg
-            self._set_status(msg, "ok")
+            clean = s.get("verdict") == "within" and s.get("outcome") in (None, "seated")
+            if is_suspect(s):
+                msg = "SUSPECT (warnings, see the result). " + msg
+            self._set_status(msg, "ok" if clean and not is_suspect(s) else "warn")
             try:   # a box changed to a bad value while the ram ran: say so again
                 self._validated()
             except ConfigError as err:
                 self._set_status(str(err), "error")
         else:
-            self._set_status(f"Not rammed: {s.get('reason')} at {s.get('t_end', 0.0):.3f} s.",
-                             "warn")
+            self._set_status(f"Not rammed: {s.get('reason')} at {s.get('t_end', 0.0):.3f} s. "
+                             f"{who}.", "warn")
 
     # ------------------------------------------------------------- camera
 
-    def frame_device(self, client: Any = None) -> None:
-        """Point the camera of ``client`` (or of every tab) at the whole device, and follow it."""
+    def frame_device(self, client: Any = None, target: str = "device") -> None:
+        """Point the camera of ``client`` (or of every tab) at the whole device (``target``
+        "device") or at the band and the cone ("cone"), and follow it."""
         clients = [client] if client is not None else list(self.server.get_clients().values())
         for c in clients:
-            self.cameras.frame(c)
+            self.cameras.frame(c, target)
 
     def _before_tick(self) -> None:
         """Apply typed values once the typing has paused (called by the playback loop)."""
@@ -546,6 +550,7 @@ class ViewerApp(Playback):
                 self.job = None
                 self.current = self.previous = self._scene_run = None
                 self.plotset = None
+                self.cone.release()
                 self.scene.release()
             gc.collect()
         return stopped

@@ -25,6 +25,7 @@ import numpy as np
 from rammer_mj import Config
 
 from . import framing
+from .cone import close_up_points
 from .scene import visible_geoms
 
 __all__ = ["DEFAULT_ASPECT", "TabCameras", "device_points"]
@@ -33,6 +34,10 @@ PANEL_WIDTH = 340          # px, each of the two docked panels
 DEFAULT_ASPECT = (1400 - 2 * PANEL_WIDTH) / 900   # the canvas a 1400×900 window leaves
 _GRACE = 1.0               # s after a framing in which any report counts as the old pose
 _HISTORY = 4               # poses set on a tab that its late camera reports may still show
+# The close-up on the band and the cone: from the side, a little from above, so the
+# band's travel along the bore is across the picture.
+CLOSE_UP_VIEW = {"azimuth_deg": -92.0, "elevation_deg": 6.0, "margin": 0.04}
+TARGETS = ("device", "cone")
 
 
 def device_points(model: mujoco.MjModel, cfg: Config) -> np.ndarray:
@@ -71,7 +76,9 @@ class TabCameras:
         self.framings = 0
         self._lock = threading.Lock()
         self._framed: dict[int, _Framed] = {}
+        self._target: dict[int, str] = {}
         self.points = device_points(model, cfg)
+        self.cone_points = close_up_points(model, cfg["mechanics.ram_length"])
         self.default = framing.frame(self.points, DEFAULT_ASPECT)
         cam = server.initial_camera           # what a tab shows before it reports its canvas
         cam.fov = math.radians(framing.FOV_DEG)
@@ -79,7 +86,15 @@ class TabCameras:
         self._initial = tuple(np.array(v, float) for v in self.default)
         cam.up = (0.0, 0.0, 1.0)
         server.on_client_connect(self._on_connect)
-        server.on_client_disconnect(lambda c: self._framed.pop(c.client_id, None))
+        server.on_client_disconnect(self._on_disconnect)
+
+    def _on_disconnect(self, client: Any) -> None:
+        self._framed.pop(client.client_id, None)
+        self._target.pop(client.client_id, None)
+
+    def target(self, client: Any) -> str:
+        """What this tab's camera frames: "device" (the whole of it) or "cone" (close-up)."""
+        return self._target.get(client.client_id, "device")
 
     def following(self, client: Any) -> bool:
         """Whether this tab's camera still follows the device (the user has not moved it)."""
@@ -88,6 +103,7 @@ class TabCameras:
     def set_device(self, model: mujoco.MjModel, cfg: Config) -> None:
         """The device changed: reframe the tabs that follow it."""
         self.points = device_points(model, cfg)
+        self.cone_points = close_up_points(model, cfg["mechanics.ram_length"])
         self.default = framing.frame(self.points, DEFAULT_ASPECT)
         clients = self.server.get_clients()
         for cid in list(self._framed):
@@ -95,10 +111,18 @@ class TabCameras:
             if client is not None:
                 self.frame(client)
 
-    def frame(self, client: Any) -> tuple[np.ndarray, np.ndarray]:
-        """Point ``client``'s camera at the whole device in its canvas, and follow it."""
+    def frame(self, client: Any, target: str | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Point ``client``'s camera at ``target`` in its canvas (default: the tab's last
+        target, at first the whole device), and follow it."""
+        if target is not None:
+            if target not in TARGETS:
+                raise ValueError(f"target {target!r}: one of {TARGETS}")
+            self._target[client.client_id] = target
         aspect = aspect_of(client)
-        pos, look = framing.frame(self.points, aspect)
+        if self.target(client) == "cone" and self.cone_points is not None:
+            pos, look = framing.frame(self.cone_points, aspect, **CLOSE_UP_VIEW)
+        else:
+            pos, look = framing.frame(self.points, aspect)
         with self._lock:
             before = self._framed.get(client.client_id)
             # The tab may still report poses it had before this one reached it: the

@@ -25,8 +25,9 @@ from decimal import Decimal, InvalidOperation
 import rammer_mj
 from rammer_mj import Config, ConfigError
 
-__all__ = ["ADVANCED_FIELDS", "FIELDS", "Field", "FieldError", "MAX_DURATION", "MAX_STEPS",
-           "MIN_TIMESTEP", "check_viewer_limits", "field_for_key", "explain"]
+__all__ = ["ADVANCED_FIELDS", "ALL_FIELDS", "CONTROL_FIELDS", "FIELDS", "Field", "FieldError",
+           "MAX_DURATION", "MAX_STEPS", "MIN_TIMESTEP", "MODES", "MODE_HINT",
+           "check_viewer_limits", "field_for_key", "explain"]
 
 MIN_TIMESTEP = 1e-5      # s
 MIN_TIMESTEP_MS = 0.01   # the same, as the box shows it
@@ -76,9 +77,12 @@ class Field:
     lo: float | None = None
     hi: float | None = None
     why: str = ""        # why the viewer's bound (said when it refuses)
+    none: str = ""       # for a key that may be "none": what none means (the box takes "none")
 
-    def show(self, si: float) -> str:
-        """The text the box shows for an SI value."""
+    def show(self, si: float | None) -> str:
+        """The text the box shows for an SI value (``none`` for None)."""
+        if si is None:
+            return "none"
         return _plain(Decimal(repr(float(si))) / Decimal(self.factor))
 
     def _unit(self) -> str:
@@ -91,20 +95,25 @@ class Field:
         s = str(text).strip().replace("\u2212", "-")   # the minus sign of the hints, pasted
         shown = _typed(text)
         if not s:
-            raise FieldError(f"{self.label}: empty; type a number", self.key)
+            alt = f', or none ({self.none})' if self.none else ""
+            raise FieldError(f"{self.label}: empty; type a number{alt}", self.key)
         if not _NUMBER.fullmatch(s):
             fix = ""
             if "," in s and _NUMBER.fullmatch(s.replace(",", ".", 1)) and s.count(",") == 1:
                 fix = f"; write the decimal point as a point: {s.replace(',', '.')}"
             fix = fix or "; type digits, a point and an optional exponent, e.g. 1.5 or 2e-3"
+            if self.none:
+                fix += f", or none ({self.none})"
             raise FieldError(f"{self.label}: '{shown}' is not a number{fix}", self.key)
         try:
             return Decimal(s)
         except InvalidOperation:  # pragma: no cover - the pattern admits only decimals
             raise FieldError(f"{self.label}: '{shown}' is not a number", self.key) from None
 
-    def parse(self, text: str) -> float:
-        """SI value of the typed text, range-checked in the box's unit."""
+    def parse(self, text: str) -> float | None:
+        """SI value of the typed text, range-checked in the box's unit (None for "none")."""
+        if self.none and str(text).strip() == "none":
+            return None
         d = self.number(text)
         shown = _typed(text)
         x = float(d)
@@ -188,7 +197,18 @@ ADVANCED_FIELDS = (
           f"t_max: a trial that has not ended by then stops there; the viewer takes "
           f"≤ {MAX_DURATION:g} s and ≤ {MAX_STEPS:,} steps", hi=MAX_DURATION, why=_WHY_STEP),
 )
-_BY_KEY = {f.key: f for f in (*FIELDS, *ADVANCED_FIELDS)}
+# The cycle's control (MODEL.md §7b); the mode itself is a dropdown (cycle / ram).
+CONTROL_FIELDS = (
+    Field("flick", "Flick at rammer (m)", "control.reverse_position", "m", "1",
+          "flick ramming: reverse the distributor when the rammer reaches this position, m "
+          "(e.g. 1.4); none: the pressure switch reverses it once the shell is in",
+          none="the pressure switch"),
+)
+ALL_FIELDS = (*FIELDS, *CONTROL_FIELDS, *ADVANCED_FIELDS)
+MODES = ("cycle", "ram")
+MODE_HINT = ("cycle: ram, seat the band in the cone, reverse and return (MODEL.md §7); "
+             "ram: stop at the end position (the paper's scope)")
+_BY_KEY = {f.key: f for f in ALL_FIELDS}
 
 
 def field_for_key(key: str | None) -> Field | None:
@@ -248,7 +268,7 @@ def explain(err: ConfigError, typed: Field | None = None) -> str:
     """
     text = str(err)
     if isinstance(err, FieldError) or text.startswith(tuple(
-            f.label for f in (*FIELDS, *ADVANCED_FIELDS))):
+            f.label for f in ALL_FIELDS)):
         return text
     box = field_for_key(err.key) or typed
     if box is None:

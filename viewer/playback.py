@@ -16,7 +16,7 @@ import traceback
 
 import viser
 
-from .plots import PlotSet
+from .plots import PlotSet, key_html
 from .readout import clock_html
 
 __all__ = ["Playback"]
@@ -77,6 +77,18 @@ class Playback:
     def set_speed(self, speed: float) -> None:
         self.speed_input.value = float(speed)   # calls the update callback
 
+    def _mark(self, cfg) -> None:  # the app marks the end position and the cone
+        pass
+
+    def _show_band(self, run, k: int) -> None:
+        """The band's depth in the cone and its force at sample ``k``, in the 3D view."""
+        s = run.result.series
+        if "force_band" not in s:
+            self.cone.update(None, None)
+            return
+        depth = float(s["x_shell"][k]) - float(run.config["mechanics.ram_length"])
+        self.cone.update(depth, float(s["force_band"][k]))
+
     def _refresh_plots(self, full: bool = False) -> None:
         run = self.current
         if run is None:
@@ -89,6 +101,8 @@ class Playback:
                     handle.title = self.plotset.title(kind)
                     handle.scales = self.plotset.scales(kind)
                     handle.data = self.plotset.data(kind, self.t)
+                for kind, handle in self.keys.items():
+                    handle.content = key_html(kind, self.plotset)
             return
         with self.server.atomic():
             for kind, handle in self.plots.items():
@@ -103,9 +117,11 @@ class Playback:
                 return
             if self._scene_run is not run:
                 self.scene.show(run.model)
+                self._mark(run.config)
                 self._scene_run = run
             k = run.index(self.t)
             self.scene.set_qpos(run.qpos[k])
+            self._show_band(run, k)
             self.stats.frames += 1
             if self._first_pending:
                 self._first_pending = False

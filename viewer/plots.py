@@ -15,6 +15,12 @@ one extra x value, the marked time, so uPlot draws a vertical line there.
 Not NaN elsewhere: uPlot merges the points that fall in one pixel column, and
 a NaN among them (a grid point next to the marker) wipes the marker out.
 
+The distributor's stretches of a cycle (switching, retract, neutral) are
+shaded as in ``ram.png``, with its colours: a shade is a series drawn first
+(under the curves), at the top of the range while the distributor is in that
+position and out of sight below it elsewhere, filled down to the bottom of
+the range (``fillTo``) with no line of its own.
+
 People's units on screen; time in seconds (the x scale has ``time=False``,
 otherwise uPlot reads the numbers as dates).
 """
@@ -27,7 +33,7 @@ import numpy as np
 
 from rammer_mj.signals import SIGNALS
 
-__all__ = ["KINDS", "MARKERS", "RunCurves", "PlotSet", "empty_data", "series_config",
+__all__ = ["KINDS", "MARKERS", "SHADES", "RunCurves", "PlotSet", "empty_data", "series_config",
            "scales_config"]
 
 N_GRID = 1000   # points of the common time grid
@@ -38,11 +44,23 @@ KINDS = {
     "pressure": ("Pressure (MPa)", ("p1", "p2"), ("p_s",)),
     "force": ("Force (kN)", ("force_link",), ("force_band",)),
 }
-# summary key -> (legend label, colour): vertical markers at moments of the trial
-MARKERS = {"t_ram": ("end position", "#343a40"), "t_reverse": ("reversal", "#868e96")}
+# summary key -> (legend label, colour, dash): vertical markers at moments of the trial,
+# drawn as ram.png draws them (rammer_mj/plots.py: dotted grey clearance taken up, dashed
+# black end position, dash-dot red reversal, solid black cycle end)
+MARKERS = {
+    "t_engage": ("clearance taken up", "#999999", (1, 3)),
+    "t_ram": ("end position", "#000000", (5, 3)),
+    "t_reverse": ("reversal", "#d62728", (7, 3, 1, 3)),
+    "cycle_time": ("cycle end", "#000000", ()),
+}
+# distributor position -> (legend label, colour): ram.png's shading (alpha 0.6 there too)
+SHADES = {"switching": ("distributor switching", "#cccccc"),
+          "retract": ("distributor retract", "#ebebeb"),
+          "neutral": ("distributor neutral", "#d9e4f0")}
+_SHADE_ALPHA = 0.6
 _FLOOR = {"velocity": 0.5, "pressure": 1.0, "force": 0.5}   # smallest top of the y range
 _PREV_ALPHA = 0.45
-_NOW_COLOUR = "#e03131"
+_NOW_COLOUR = "#e64980"    # the playback time: a colour no signal and no marker has
 
 
 def _rgba(hex_colour: str, alpha: float) -> str:
@@ -66,6 +84,8 @@ class RunCurves:
     t_ram: float | None
     motor: str | None = None
     marks: dict[str, float] = field(default_factory=dict)   # MARKERS key -> time
+    # the distributor's stretches: (position, t_start, t_stop), extend left out
+    stretches: list[tuple[str, float, float]] = field(default_factory=list)
 
     @classmethod
     def from_result(cls, result, label: str) -> RunCurves:
@@ -88,8 +108,10 @@ class RunCurves:
                  if isinstance(summary.get(k), (int, float)) and not isinstance(summary[k], bool)}
         if t_ram is None:
             marks.pop("t_ram", None)
+        stretches = _stretches(np.asarray(s["t"], dtype=float), s.get("distributor"), t_end) \
+            if "distributor" in s else []
         return cls(label, t, cols, t_end, None if t_ram is None else float(t_ram),
-                   summary.get("motor"), marks)
+                   summary.get("motor"), marks, stretches)
 
     def at(self, column: str, x: np.ndarray) -> np.ndarray:
         """The column at times ``x`` (NaN outside the run, or if it was not recorded)."""
@@ -97,6 +119,25 @@ class RunCurves:
             return np.full(np.shape(x), np.nan)
         y = np.interp(x, self.t, self.columns[column], left=np.nan, right=np.nan)
         return np.where(x > self.t_end + 1e-12, np.nan, y)
+
+
+def _stretches(t: np.ndarray, words, t_end: float) -> list[tuple[str, float, float]]:
+    """The runs of equal distributor words but extend, as (word, start, stop) in time.
+
+    A stretch starts at its first sample and stops at the next stretch's first
+    sample (the last at ``t_end``), as ram.png shades them.
+    """
+    w = np.asarray(words).astype(str)
+    if w.size == 0 or w.size != t.size:
+        return []
+    change = np.flatnonzero(w[1:] != w[:-1]) + 1
+    starts = np.concatenate([[0], change])
+    stops = np.concatenate([change, [w.size]])
+    out = []
+    for a, b in zip(starts, stops, strict=True):
+        if w[a] in SHADES:
+            out.append((str(w[a]), float(t[a]), float(t[b]) if b < t.size else float(t_end)))
+    return out
 
 
 def _nice_range(values: list[np.ndarray], floor_hi: float) -> tuple[float, float]:
@@ -115,13 +156,20 @@ def columns_of(kind: str, runs: list[RunCurves]) -> tuple[str, ...]:
 
 
 def series_config(kind: str, columns: tuple[str, ...] | None = None,
-                  marks: tuple[str, ...] = ("t_ram",)) -> tuple[dict, ...]:
-    """uPlot series: x, the current curves, the same for the previous run, markers.
+                  marks: tuple[str, ...] = ("t_ram",), shades: tuple[str, ...] = (),
+                  y_lo: float = 0.0) -> tuple[dict, ...]:
+    """uPlot series: x, the distributor's shades, the current curves, the same for the
+    previous run, the "now" marker, the event markers.
 
-    Labels and colours are the signals' own (rammer_mj.signals).
+    Labels and colours are the signals' own (rammer_mj.signals) and ram.png's.
     """
     cols = columns if columns is not None else KINDS[kind][1]
     out: list[dict] = [{"label": "t (s)"}]
+    for name in shades:
+        label, colour = SHADES[name]
+        out.append({"label": label, "stroke": "rgba(0,0,0,0)", "width": 0,
+                    "fill": _rgba(colour, _SHADE_ALPHA), "fillTo": float(y_lo),
+                    "points": {"show": False}})
     for c in cols:
         sig = SIGNALS[c]
         out.append({"label": sig.label, "stroke": sig.colour, "width": 2,
@@ -132,9 +180,11 @@ def series_config(kind: str, columns: tuple[str, ...] | None = None,
                     "width": 1.5, "dash": (6, 4), "points": {"show": False}})
     out.append({"label": "now", "stroke": _NOW_COLOUR, "width": 1.5, "points": {"show": False}})
     for m in marks:
-        label, colour = MARKERS[m]
-        out.append({"label": label, "stroke": colour, "width": 1, "dash": (3, 3),
-                    "points": {"show": False}})
+        label, colour, dash = MARKERS[m]
+        entry = {"label": label, "stroke": colour, "width": 1.2, "points": {"show": False}}
+        if dash:
+            entry["dash"] = dash
+        out.append(entry)
     return tuple(out)
 
 
@@ -162,13 +212,20 @@ class PlotSet:
         self.grid = np.linspace(0.0, self.x_max, n_grid)
         self.columns = {kind: columns_of(kind, runs) for kind in KINDS}
         self.marks = tuple(m for m in MARKERS if m in current.marks)
+        self.shades = tuple(name for name in SHADES
+                            if any(st[0] == name for st in current.stretches))
         self.ranges: dict[str, tuple[float, float]] = {}
         for kind, cols in self.columns.items():
             vals = [r.columns[c] for r in runs for c in cols if c in r.columns]
             self.ranges[kind] = _nice_range(vals, _FLOOR[kind])
 
     def series(self, kind: str) -> tuple[dict, ...]:
-        return series_config(kind, self.columns[kind], self.marks)
+        return series_config(kind, self.columns[kind], self.marks, self.shades,
+                             self.ranges[kind][0])
+
+    def labels(self, kind: str) -> list[str]:
+        """The label of each entry of :meth:`data` (x first)."""
+        return [e["label"] for e in self.series(kind)]
 
     def title(self, kind: str) -> str:
         """The chart's title: the quantity, and which run is solid and which dashed."""
@@ -181,7 +238,7 @@ class PlotSet:
         return scales_config(self.x_max, self.ranges[kind])
 
     def data(self, kind: str, t_now: float) -> tuple[np.ndarray, ...]:
-        """(x, current curves, previous curves, now marker, event markers) at time t_now."""
+        """(x, shades, current curves, previous curves, now marker, event markers) at t_now."""
         cols = self.columns[kind]
         lo, hi = self.ranges[kind]
         below = lo - 4.0 * (hi - lo)                  # out of sight: the plot area clips it
@@ -194,6 +251,12 @@ class PlotSet:
         where[order] = np.arange(order.size)          # position of each original point in x
         n = self.grid.size
         out = [x]
+        for name in self.shades:
+            on = np.zeros(x.size, dtype=bool)
+            for st, t0, t1 in self.current.stretches:
+                if st == name:
+                    on |= (x >= t0) & (x <= t1)
+            out.append(np.where(on, hi, below))
         for run in (self.current, self.previous):
             for col in cols:
                 out.append(run.at(col, x) if run is not None else np.full(x.size, np.nan))
@@ -202,3 +265,46 @@ class PlotSet:
             spike[where[n + i]] = hi
             out.append(spike)
         return tuple(out)
+
+
+def _swatch(colour: str, style: str = "solid", width: int = 2) -> str:
+    return (f'<span style="display:inline-block;width:16px;vertical-align:middle;'
+            f'border-top:{width}px {style} {colour};margin-right:3px"></span>')
+
+
+def _box(colour: str) -> str:
+    return (f'<span style="display:inline-block;width:12px;height:9px;vertical-align:middle;'
+            f'background:{_rgba(colour, _SHADE_ALPHA)};border:1px solid #adb5bd;'
+            f'margin-right:3px"></span>')
+
+
+def key_html(kind: str, plotset: PlotSet | None) -> str:
+    """The key of a chart's curves (``kind``), or of the markers and shades ("events").
+
+    uPlot's own legends are off: with the markers and shades they took more room
+    than the charts.  Each chart gets a line of its curves; one key under the
+    charts says the markers and the distributor's shades, which every chart shares.
+    """
+    items: list[str] = []
+    if kind == "events":
+        marks = plotset.marks if plotset is not None else ()
+        items.append(_swatch(_NOW_COLOUR) + "now")
+        for m in marks:
+            name, colour, dash = MARKERS[m]
+            style = "solid" if not dash else ("dotted" if dash[0] <= 1 else "dashed")
+            items.append(_swatch(colour, style, 2) + name)
+        for name in (plotset.shades if plotset is not None else ()):
+            label, colour = SHADES[name]
+            items.append(_box(colour) + label.replace("distributor ", ""))
+        if plotset is not None and plotset.shades:
+            items.insert(len(items) - len(plotset.shades), "<b>distributor:</b>")
+    else:
+        cols = plotset.columns[kind] if plotset is not None else KINDS[kind][1]
+        for c in cols:
+            sig = SIGNALS[c]
+            items.append(_swatch(sig.colour) + sig.label)
+        if plotset is not None and plotset.previous is not None:
+            items.append(_swatch("#868e96", "dashed") + "previous run")
+    body = " &nbsp; ".join(f'<span style="white-space:nowrap">{i}</span>' for i in items)
+    return (f'<div class="rammer-key" data-kind="{kind}" style="padding:0 0.75em 0.4em;'
+            f'font-size:0.75em;line-height:1.6;color:#495057">{body}</div>')

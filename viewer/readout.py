@@ -17,7 +17,8 @@ from typing import Any
 from rammer_mj import table1
 from rammer_mj.signals import AMBER, GREY, OUTCOME_COLOURS, VERDICT_COLOURS
 
-__all__ = ["clock_html", "readout_html", "status_html", "verdict_colour", "is_suspect"]
+__all__ = ["clock_html", "identity", "is_suspect", "outcome_colour", "outcome_line",
+           "readout_html", "status_html", "verdict_colour", "verdict_line"]
 
 _STATUS = {"info": ("#495057", ""), "error": ("#c92a2a", "⚠ "), "busy": ("#1864ab", "⏳ "),
            "ok": ("#2b8a3e", ""), "warn": ("#d9480f", "")}
@@ -63,11 +64,19 @@ def _verdict(s: dict) -> str:
     return word
 
 
+def outcome_colour(s: dict) -> str:
+    """The outcome's colour as ram.png gives it: a suspect seated shell is amber, not green."""
+    o = s.get("outcome")
+    if is_suspect(s) and o == "seated":
+        return AMBER
+    return OUTCOME_COLOURS.get(o, GREY)
+
+
 def _outcome(s: dict) -> str | None:
     if "outcome" not in s:
         return None
     o = s["outcome"]
-    colour = OUTCOME_COLOURS.get(o, GREY)
+    colour = outcome_colour(s)
     return (f'<span class="outcome" data-outcome="{html.escape(str(o))}" style="color:{colour};'
             f'font-weight:700">{html.escape(str(o if o is not None else "—"))}</span>')
 
@@ -84,6 +93,21 @@ def _margin(s: dict) -> str | None:
     if v is None and "retention_margin" in s:
         return "— (level tray)"
     return None if not isinstance(v, (int, float)) else f"{v:.2f}×"
+
+
+def _reversal(s: dict) -> str | None:
+    t = _num(s, "t_reverse", ".3f", "s")
+    if t is None:
+        return None
+    cause = s.get("reverse_cause")
+    return f"{t} ({html.escape(str(cause))})" if cause else t
+
+
+def _cycle(s: dict) -> str | None:
+    t = _num(s, "cycle_time", ".3f", "s")
+    if t is None and s.get("outcome") is not None:
+        return f"not complete ({html.escape(str(s.get('reason')))})"
+    return t
 
 
 def _cavitation(s: dict) -> str | None:
@@ -106,8 +130,11 @@ ROWS: tuple[tuple[str, Callable[[dict], str | None]], ...] = (
     ("Seating depth", lambda s: _num(s, "s_max", ".1f", "mm", 1e3)),
     ("Retention force", lambda s: _num(s, "f_retention", ".2f", "kN", 1e-3)),
     ("Retention margin", _margin),
-    ("Reversal at", lambda s: _num(s, "t_reverse", ".3f", "s")),
-    ("Cycle time", lambda s: _num(s, "cycle_time", ".3f", "s")),
+    ("Band force peak", lambda s: _num(s, "f_band_max", ".2f", "kN", 1e-3)),
+    ("Reversal at", _reversal),
+    ("Held thrust", lambda s: _num(s, "f_held", ".2f", "kN", 1e-3)),
+    ("Cycle time", _cycle),
+    ("Oil per cycle", lambda s: _num(s, "oil_cycle", ".2f", "L", 1e3)),
     ("Mean supply flow", _supply),
     ("Cavitation", _cavitation),
     ("p1 / p2 peak", _peaks),
@@ -130,7 +157,40 @@ def identity(cfg: Any) -> str:
     parts = [f"round {round_}", f"f = {get('mechanics.tray_friction', float('nan')):g}",
              f"k_RAM = {get('mechanics.linkage_stiffness', float('nan')) / 1e3:g} kN/m",
              f"supply {get('source.pressure_mean', float('nan')) / 1e6:g} MPa"]
+    mode = get("control.mode")
+    if mode == "ram":
+        parts.append("ram only")
+    elif mode == "cycle":
+        flick = get("control.reverse_position")
+        parts.append("cycle, pressure switch" if flick is None
+                     else f"cycle, flick at x_r = {flick:g} m")
     return ", ".join(parts)
+
+
+def verdict_line(s: dict) -> tuple[str, str]:
+    """(the Table 1 verdict in words, its colour): ram.png's words; suspect is amber."""
+    lo, hi = s.get("table1_band") or (None, None)
+    band = f" ({lo:g}–{hi:g} m/s)" if lo is not None else ""
+    v = s.get("verdict")
+    if s.get("rammed") and isinstance(s.get("v_shell_end"), (int, float)):
+        text = f"Table 1: {v}{band}, {s['v_shell_end']:.2f} m/s at the end position"
+    else:
+        text = f"Table 1: not rammed ({s.get('reason')})"
+    colour = verdict_colour(v)
+    if is_suspect(s):
+        text += " — SUSPECT (warnings)"
+        if v in ("within", "marginal"):
+            colour = AMBER
+    return text, colour
+
+
+def outcome_line(s: dict) -> tuple[str, str] | None:
+    """(the cycle's outcome in words, its colour), None for a ram: ram.png's words."""
+    if s.get("outcome") is None:
+        return None
+    text = str(s.get("outcome_detail") or s["outcome"])
+    text = text[:1].upper() + text[1:]
+    return text, outcome_colour(s)
 
 
 def readout_html(current: Any, previous: Any = None) -> str:
@@ -158,6 +218,11 @@ def readout_html(current: Any, previous: Any = None) -> str:
             row += f'<td{attr} style="{style}">{c if c is not None else "—"}</td>'
         rows.append(row + "</tr>")
     s = current.summary
+    banner = []
+    for line in (outcome_line(s), verdict_line(s)):
+        if line is not None:
+            banner.append(f'<div class="headline" style="color:{line[1]};font-weight:700">'
+                          f"{html.escape(line[0])}</div>")
     notes = [html.escape(identity(current.config))]
     warnings = s.get("warnings") or []
     if warnings:
@@ -174,7 +239,8 @@ def readout_html(current: Any, previous: Any = None) -> str:
     suspect = ' data-suspect="yes"' if is_suspect(s) else ""
     outcome = f' data-outcome="{html.escape(str(s["outcome"]))}"' if "outcome" in s else ""
     return (f'<div id="rammer-readout" data-verdict="{verdict}"{suspect}{outcome} '
-            f'style="padding:0 0.75em;font-size:0.85em"><table style="border-collapse:'
+            f'style="padding:0 0.75em;font-size:0.85em"><div id="rammer-headline" '
+            f'style="margin-bottom:4px">{"".join(banner)}</div><table style="border-collapse:'
             f'collapse">{head}{"".join(rows)}</table>{note}</div>')
 
 
@@ -185,6 +251,20 @@ def _kind(cfg: Any) -> str:
         return "projectile"
 
 
+def band_state(run: Any, k: int) -> str | None:
+    """The driving band at sample ``k`` in words: its depth s in the cone and its force."""
+    s = run.result.series
+    if "force_band" not in s or "x_shell" not in s:
+        return None
+    try:
+        depth = float(s["x_shell"][k]) - float(run.config["mechanics.ram_length"])
+    except Exception:  # noqa: BLE001 - a configuration without the key
+        return None
+    if depth <= 0.0:
+        return None
+    return f"band {depth * 1e3:.1f} mm in the cone, {float(s['force_band'][k]) / 1e3:.2f} kN"
+
+
 def clock_html(run: Any, t: float) -> str:
     if run is None:
         text = "t = 0.000 s"
@@ -192,9 +272,19 @@ def clock_html(run: Any, t: float) -> str:
         k = run.index(t)
         s = run.result.series
         text = f"t = {t:.3f} s of {run.t_end:.3f} s"
+
+        def at(col: str, digits: int) -> str:
+            v = round(float(s[col][k]), digits)
+            return f"{v + 0.0:.{digits}f}"       # no "-0.000" for a body at rest
+
         if "x_shell" in s and "v_shell" in s:
-            text += f" · shell {s['x_shell'][k]:.3f} m, {s['v_shell'][k]:.2f} m/s"
+            text += f" · shell {at('x_shell', 3)} m, {at('v_shell', 2)} m/s"
         if "x_rammer" in s:
-            text += f" · rammer {s['x_rammer'][k]:.3f} m"
+            text += f" · rammer {at('x_rammer', 3)} m"
+        if "distributor" in s:
+            text += f" · distributor {s['distributor'][k]}"
+        band = band_state(run, k)
+        if band is not None:
+            text += f" · {band}"
     return (f'<div id="rammer-clock" style="padding:0 0.75em 0.5em;font-size:0.8em;'
             f'font-variant-numeric:tabular-nums;color:#495057">{text}</div>')
