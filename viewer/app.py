@@ -392,8 +392,8 @@ class ViewerApp(Playback):
         job = self.job
         cfg = job.config if job is not None else self.base_config
         with self.server.atomic():
-            if p.fraction is not None:
-                self.progress.value = float(min(max(100.0 * p.fraction, 0.0), 100.0))
+            if p.overall is not None:
+                self.progress.value = float(min(max(100.0 * p.overall, 0.0), 100.0))
             self._set_status(f"Ramming: {self._describe(cfg)}: {p.text()}", "busy")
 
     def _relabel(self) -> None:

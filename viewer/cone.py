@@ -117,6 +117,7 @@ class ConeView:
         self._band_rgb: tuple[int, int, int] | None = None
         self._in_cone = False
         self._text = ""
+        self._label_at: tuple[str, np.ndarray] | None = None
 
     def sync(self, scene: DeviceScene, ram_length: float) -> None:
         """Make the nodes for the scene's model (again, if the scene rebuilt its nodes)."""
@@ -145,11 +146,8 @@ class ConeView:
             opacity=0.8, position=geo["mouth"], wxyz=quat, cast_shadow=False))
         b = model.body("shell").id
         above = geo["front"] * (_quat_mat(model.body_quat[b]).T @ geo["axis"])  # shell frame
-        self.label = self.server.scene.add_label(
-            f"{scene.root}/{body_name(model, b)}/band_label", "band in the cone",
-            position=above + np.array([0.0, 0.0, r + 0.05]), anchor="bottom-center",
-            font_screen_scale=0.9, visible=False)
-        self.nodes.append(self.label)
+        self._label_at = (f"{scene.root}/{body_name(model, b)}/band_label",
+                          above + np.array([0.0, 0.0, r + 0.05]))
         g = model.geom("driving_band").id
         self._band_node = scene.geom_nodes.get(g)
         self._band_rgb = tuple(int(round(255 * min(max(c, 0.0), 1.0)))
@@ -167,15 +165,30 @@ class ConeView:
                     self._band_node.color = _BAND_RGB if inside else self._band_rgb
                 except Exception:  # noqa: BLE001 - a node gone with a rebuild
                     pass
-            if self.label is not None:
-                self.label.visible = inside
-        if inside and self.label is not None:
+            if not inside:
+                self._drop_label()
+        if inside and self._label_at is not None:
             text = f"band {depth * 1e3:.1f} mm in the cone"
             if force is not None:
                 text += f", {force / 1e3:.2f} kN"
-            if text != self._text:
-                self._text = text
+            if self.label is None:
+                # made when the band enters and removed when it leaves: a label's
+                # ``visible`` toggled from Python is not always honoured by the client
+                name, pos = self._label_at
+                self.label = self.server.scene.add_label(
+                    name, text, position=pos, anchor="bottom-center", font_screen_scale=0.9)
+            elif text != self._text:
                 self.label.text = text
+            self._text = text
+
+    def _drop_label(self) -> None:
+        if self.label is not None:
+            try:
+                self.label.remove()
+            except Exception:  # noqa: BLE001 - gone with its parent already
+                pass
+        self.label = None
+        self._text = ""
 
     def _remove(self, gone: bool = False) -> None:
         for h in self.nodes if not gone else ():
@@ -184,7 +197,10 @@ class ConeView:
             except Exception:  # noqa: BLE001 - gone with its parent already
                 pass
         self.nodes.clear()
-        self.label = None
+        if gone:
+            self.label = None
+        self._drop_label()
+        self._label_at = None
         self._band_node = None
         self._key = None
 

@@ -8,10 +8,12 @@ in a thread while the interpreter shuts down (that was the segfault on
 Ctrl-C: a daemon thread inside ``mj_step`` at exit).
 
 Progress is shown against the real end of the ram, not as a share of
-``solver.duration`` (6 s, a whole cycle, where a ram ends near 0.9 s): the
+``solver.duration`` (6 s, where a cycle ends near 3.9 s and its ram near 0.9 s): the
 trial is run through :class:`rammer_mj.Simulation`, whose live MuJoCo state
 the callback reads — the shell's travel toward the end position while
 ramming, then, in a cycle (MODEL.md §7), the rammer's way back to its stop.
+The bar (``Progress.overall``) runs once over the whole trial: a ram fills it;
+in a cycle the ram fills the first half, the return stroke the second.
 ``run_trial(cfg)`` is exactly ``Simulation(cfg).run()`` for the MuJoCo
 engine; if a Simulation without that state ever turns up, the job falls back
 to ``run_trial`` and shows the simulated time only.
@@ -43,6 +45,8 @@ class Progress:
     fraction: float | None        # of the phase, 0…1 (None: unknown)
     detail: str                   # the phase in words, people's units
     wall: float                   # s since the job started
+    overall: float | None = None  # of the whole trial, 0…1, for the progress bar
+
 
     def text(self) -> str:
         return f"simulated {self.t:.2f} s · {self.detail}"
@@ -77,6 +81,15 @@ class _Probe:
             frac = min(max(1.0 - xr / self.peak_r, 0.0), 1.0)
             return "returning", frac, f"returning: rammer {xr:.2f} m from its back stop"
         return "seating", None, f"shell seating at {xs:.3f} m"
+
+
+def _overall(phase: str, frac: float | None, cycle: bool) -> float | None:
+    """The share of the whole trial done: the ram's; in a cycle, half ram and half return."""
+    if frac is None:
+        return 0.5 if cycle and phase == "seating" else None
+    if not cycle:
+        return frac
+    return 0.5 * frac if phase == "ramming" else 0.5 + 0.5 * frac
 
 
 class RamJob:
@@ -125,7 +138,10 @@ class RamJob:
         phase, frac, detail = self._probe() if self._probe is not None else \
             ("ramming", None, f"of at most {t_max:g} s")
         now = time.perf_counter()
-        self.progress = Progress(float(t), float(t_max), phase, frac, detail, now - self._started)
+        cycle = self._probe is not None and self._probe.cycle
+        overall = _overall(phase, frac, cycle)
+        self.progress = Progress(float(t), float(t_max), phase, frac, detail, now - self._started,
+                                 overall)
         if self.on_progress is not None and now - self._last_report >= self.report_every:
             self._last_report = now
             try:

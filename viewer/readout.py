@@ -73,7 +73,7 @@ def outcome_colour(s: dict) -> str:
 
 
 def _outcome(s: dict) -> str | None:
-    if "outcome" not in s:
+    if s.get("outcome") is None:        # a ram (control.mode = "ram") has none
         return None
     o = s["outcome"]
     colour = outcome_colour(s)
@@ -91,7 +91,9 @@ def _peaks(s: dict) -> str | None:
 def _margin(s: dict) -> str | None:
     v = s.get("retention_margin")
     if v is None and "retention_margin" in s:
-        return "— (level tray)"
+        # none for j ≤ 0 (nothing pulls a seated shell out), or nothing seated to hold
+        seated = isinstance(s.get("f_retention"), (int, float)) and s.get("s_max")
+        return "— (level tray)" if seated else "—"
     return None if not isinstance(v, (int, float)) else f"{v:.2f}×"
 
 

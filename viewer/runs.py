@@ -77,8 +77,10 @@ def label(cfg: Config, other: Config | None) -> str:
         for f in ALL_FIELDS[1:]:
             if cfg[f.key] != other[f.key]:
                 unit = f" {f.unit}" if f.unit else ""
-                shown = f.show(cfg[f.key])
-                parts.append(f"{f.name} {shown}{unit if shown != 'none' else ''}")
+                if f.none and cfg[f.key] is None:
+                    parts.append(f.none)
+                else:
+                    parts.append(f"{f.name} {f.show(cfg[f.key])}{unit}")
     return ", ".join(parts)
 
 
