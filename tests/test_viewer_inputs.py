@@ -438,7 +438,10 @@ def test_ctrl_c_during_a_ram_stops_the_worker_and_exits_0_with_stopped():
             _out, err = proc.communicate(timeout=30)
             page.close()
             assert proc.returncode == 0, f"{proc.returncode}: {err}"
-            assert "rammer-mj view: stopped" in err and "Traceback" not in err, err
+            # the worker was stopped (cancelled), not waited for nor left running
+            assert err.strip().splitlines()[-1] == \
+                "rammer-mj view: stopped (the running ram cancelled)", err
+            assert "Traceback" not in err, err
             assert time.monotonic() - t0 < 10
 
 

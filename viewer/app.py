@@ -90,6 +90,7 @@ class ViewerApp(Playback):
         self.speed = 0.25
         self.error: str | None = None
         self.job: RamJob | None = None
+        self.cancelled_on_close = False        # close() stopped a running ram (Ctrl-C)
         self._dirty = False
         self._scene_run: Run | None = None     # the run whose model the scene shows
         self._last_tick = time.perf_counter()
@@ -538,6 +539,7 @@ class ViewerApp(Playback):
         if job is not None:
             job.cancel()
             stopped = job.join(timeout)
+            self.cancelled_on_close = job.cancelled
         if self._loop_thread is not None:
             self._loop_thread.join(timeout=2.0)
         try:

@@ -141,5 +141,6 @@ def cmd_view(args: argparse.Namespace) -> int:
         print("rammer-mj view: stopped (a ram was still running)", file=sys.stderr, flush=True)
         sys.stdout.flush()
         os._exit(0)
-    print("rammer-mj view: stopped", file=sys.stderr, flush=True)
+    said = " (the running ram cancelled)" if app.cancelled_on_close else ""
+    print(f"rammer-mj view: stopped{said}", file=sys.stderr, flush=True)
     return 0
