@@ -1,7 +1,8 @@
 """The browser viewer of rammer-mj (``rammer-mj view``), built on viser.
 
 Modules: :mod:`viewer.cli` (the subcommand; imports nothing heavy),
-:mod:`viewer.app` (the server: the GUI, Ram and Cancel, the runs),
+:mod:`viewer.app` (the server: Ram and Cancel, the runs), :mod:`viewer.gui` (the page),
+:mod:`viewer.runs` (a finished run, its moments), :mod:`viewer.cone` (the band in the cone),
 :mod:`viewer.fields` (the input boxes: exact parsing, units, the viewer's limits),
 :mod:`viewer.ramjob` (one ram in a thread: progress, cancelling),
 :mod:`viewer.framing` and :mod:`viewer.cameras` (each tab's camera on the device),
