@@ -7,8 +7,11 @@ these tests; in CI (``CI`` set) it fails them: CI must run them.
 Screenshots go to ``test-artifacts/`` (gitignored), or to ``$RAMMER_SHOTS``.  The
 tests run in file order on one server and one browser, like a user's session:
 open (framed at two window sizes and two elevations), move the camera and frame
-it again, ram, change the elevation and ram again, bad and exact inputs, a
-second tab, a ram cancelled from another tab.
+it again, ram the default cycle and look at it (the band in the cone, the
+close-up, the reversal, the end), change the elevation and ram again, bad and
+exact inputs, the second tab sharing the viewer, a ram cancelled from it.  Two
+pages in all (opening one costs tens of seconds of software WebGL on a busy
+machine): the large window, and the small one, which is also the second tab.
 """
 
 from __future__ import annotations
@@ -243,12 +246,16 @@ def _pixels(png: bytes) -> np.ndarray:
     return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=float)
 
 
+_FIRST_CURVE = """(c) => { const k = c.series.findIndex((s, i) => i > 0
+    && !String(s.label).startsWith('distributor')); return Array.from(c.data[k] || []); }"""
+
+
 def _plots(page):
-    """For each uPlot chart: the number of finite values of its first curve."""
-    return page.evaluate("""() => {
+    """For each uPlot chart: the number of finite values of its first curve (not a shade)."""
+    return page.evaluate("""(first) => { const f = eval(first);
         const reg = (window.__viserTestpoints || {}).uplots || {};
-        return Object.values(reg).map(e => Array.from(e.chart.data[1] || [])
-            .filter(v => v !== null && Number.isFinite(v)).length); }""")
+        return Object.values(reg).map(e => f(e.chart)
+            .filter(v => v !== null && Number.isFinite(v)).length); }""", _FIRST_CURVE)
 
 
 _MARKER_PIXELS = """(label) => {
@@ -373,15 +380,94 @@ def test_ram_gives_a_verdict_and_plots(page):
     assert re.fullmatch(r"\d+\.\d{3} m/s", readout["Shell velocity at end"])
     assert re.fullmatch(r"\d+\.\d{3} L/s", readout["Mean supply flow"])
     assert readout["Cavitation"] in ("no", "YES")
-    page.wait_for_function("""() => { const r = (window.__viserTestpoints || {}).uplots || {};
+    page.wait_for_function("""(first) => { const f = eval(first);
+        const r = (window.__viserTestpoints || {}).uplots || {};
         const c = Object.values(r);
-        return c.length >= 2 && c.every(e => Array.from(e.chart.data[1] || [])
-            .some(v => v !== null && Number.isFinite(v))); }""", timeout=SLOW)
+        return c.length >= 2 && c.every(e => f(e.chart)
+            .some(v => v !== null && Number.isFinite(v))); }""", arg=_FIRST_CURVE,
+                           timeout=SLOW)
     counts = _plots(page)
     assert len(counts) >= 2 and min(counts) > 100, counts
     assert time.monotonic() - t0 < SLOW / 1000
     page.wait_for_timeout(1500)                              # partway through the playback
     page.screenshot(path=str(ARTIFACTS / "viewer-ramming.png"))
+
+
+def _jump(page, moment: str, clock: str) -> str:
+    """Pick ``moment`` in "Jump to"; wait until the clock line contains ``clock``."""
+    page.get_by_role("combobox", name="Jump to").click(timeout=SLOW)
+    page.get_by_role("option", name=moment, exact=True).click(timeout=SLOW)
+    page.wait_for_function("""(want) => { const c = document.querySelector('#rammer-clock');
+        return c && c.innerText.includes(want); }""", arg=clock, timeout=SLOW)
+    page.wait_for_timeout(1200)                  # the frame drawn (software WebGL)
+    return page.locator("#rammer-clock").inner_text()
+
+
+_BAND_ON_CANVAS = """() => {
+  const m = window.__viserMutable; const cam = m.camera; cam.updateMatrixWorld();
+  const r = m.canvas.getBoundingClientRect(); const V = cam.position.constructor;
+  const obj = m.nodeRefFromName['/rammer/shell/driving_band']; obj.updateWorldMatrix(true, true);
+  let lo = [Infinity, Infinity], hi = [-Infinity, -Infinity];
+  obj.traverse(o => { if (!o.isMesh) return; o.geometry.computeBoundingBox();
+    const b = o.geometry.boundingBox;
+    for (const x of [b.min.x, b.max.x]) for (const y of [b.min.y, b.max.y])
+      for (const z of [b.min.z, b.max.z]) {
+        const v = new V(x, y, z).applyMatrix4(o.matrixWorld).project(cam);
+        const px = (v.x + 1) / 2 * r.width, py = (1 - v.y) / 2 * r.height;
+        lo = [Math.min(lo[0], px), Math.min(lo[1], py)];
+        hi = [Math.max(hi[0], px), Math.max(hi[1], py)]; } });
+  return {lo, hi, width: r.width, height: r.height,
+          label: Object.keys(m.nodeRefFromName).some(n => n.endsWith('/band_label'))};
+}"""
+
+
+def test_the_cycle_plays_the_band_in_the_cone_the_reversal_and_the_return(page):
+    """Issue 8 item 6: the default trial is the whole cycle; look at its moments."""
+    head = page.locator("#rammer-headline .headline")
+    assert head.count() == 2
+    outcome, verdict = head.nth(0).inner_text(), head.nth(1).inner_text()
+    assert outcome.startswith("Seated ") and "mm deep, held by" in outcome, outcome
+    assert verdict.startswith("Table 1: within"), verdict
+    assert page.locator("#rammer-readout").get_attribute("data-outcome") == "seated"
+    readout = _readout(page)
+    assert readout["Reversal at"].endswith("(pressure switch)")
+    assert re.fullmatch(r"\d+\.\d{3} s", readout["Cycle time"])
+    text = page.locator("#rammer-readout").inner_text()
+    assert "round 152 mm (43.5 kg), f = 0.15, k_RAM = 200 kN/m, supply 3.9 MPa" in text
+    # the band at its deepest: labelled in the 3D view, in the clock line
+    clock = _jump(page, "band deepest in the cone", "mm in the cone")
+    depth = readout["Seating depth"].split()[0]
+    assert f"band {depth} mm in the cone" in clock, clock
+    band = page.evaluate(_BAND_ON_CANVAS)
+    assert band["label"], band
+    page.screenshot(path=str(ARTIFACTS / "viewer-cycle-band-in-cone.png"))
+    far = band["hi"][1] - band["lo"][1]
+    page.get_by_role("button", name="Close-up of the cone").click(timeout=SLOW)
+    deadline = time.monotonic() + SLOW / 1000
+    while True:                                   # the camera moves when the server says
+        near = page.evaluate(_BAND_ON_CANVAS)
+        if near["hi"][1] - near["lo"][1] > 4 * far or time.monotonic() > deadline:
+            break
+        page.wait_for_timeout(300)
+    page.wait_for_timeout(800)
+    near = page.evaluate(_BAND_ON_CANVAS)
+    # the band fills a good part of the close-up's height, and stays in the canvas
+    assert near["hi"][1] - near["lo"][1] > max(4 * far, 0.12 * near["height"]), (band, near)
+    assert near["lo"][0] >= 0 and near["hi"][0] <= near["width"], near
+    page.screenshot(path=str(ARTIFACTS / "viewer-cycle-closeup.png"))
+    page.get_by_role("button", name="Frame the device").click(timeout=SLOW)
+    # the reversal and the return stroke
+    t_rev = readout["Reversal at"].split()[0]
+    clock = _jump(page, "reversal", f"t = {t_rev} s")
+    assert "distributor" in clock
+    page.screenshot(path=str(ARTIFACTS / "viewer-cycle-reversal.png"))
+    clock = _jump(page, "end of the run", "distributor retract")
+    assert "rammer 0.00" in clock, clock                       # back on its stop
+    page.screenshot(path=str(ARTIFACTS / "viewer-cycle-end.png"))
+    shades = page.evaluate("""() => Object.values(window.__viserTestpoints.uplots).map(
+        e => e.chart.series.filter(s => String(s.label).startsWith('distributor'))
+        .map(s => s.label))""")
+    assert all(s == ["distributor switching", "distributor retract"] for s in shades), shades
 
 
 def test_changing_the_elevation_and_ramming_again_changes_the_readout(page):
@@ -452,32 +538,29 @@ def test_a_box_keeps_what_was_typed_and_refuses_it_in_words(page):
     page.get_by_text("Changed: press Ram").wait_for(timeout=SLOW)
 
 
-def test_two_tabs_share_the_viewer(browser, server, problems, page):
-    second = _open(browser, server, problems)
-    try:
-        page.locator("#rammer-readout[data-verdict]").wait_for(timeout=SLOW)
-        second.locator("#rammer-readout[data-verdict]").wait_for(timeout=SLOW)
-        assert _readout(second) == _readout(page)
-        _type(second, "Elevation (°)", "30")
-        second.get_by_text("Changed: press Ram").wait_for(timeout=SLOW)
-        before = _readout(page)["Time to ram"]
-        _ram(second, previous_time=before)
-        page.wait_for_function(
-            """(old) => { const c = document.querySelector(
-                '#rammer-readout td[data-field="Time to ram"]');
-                return c && c.innerText !== old; }""", arg=before, timeout=SLOW)
-        assert _readout(page) == _readout(second)
-        assert "30°" in page.locator("#rammer-readout").inner_text()
-        second.screenshot(path=str(ARTIFACTS / "viewer-second-tab.png"))
-    finally:
-        second.close()
+def test_two_tabs_share_the_viewer(page, small_page):
+    second = small_page                      # the small window, open since the start
+    page.locator("#rammer-readout[data-verdict]").wait_for(timeout=SLOW)
+    second.locator("#rammer-readout[data-verdict]").wait_for(timeout=SLOW)
+    assert _readout(second) == _readout(page)
+    _type(second, "Elevation (°)", "30")
+    second.get_by_text("Changed: press Ram").wait_for(timeout=SLOW)
+    before = _readout(page)["Time to ram"]
+    _ram(second, previous_time=before)
+    page.wait_for_function(
+        """(old) => { const c = document.querySelector(
+            '#rammer-readout td[data-field="Time to ram"]');
+            return c && c.innerText !== old; }""", arg=before, timeout=SLOW)
+    assert _readout(page) == _readout(second)
+    assert "30°" in page.locator("#rammer-readout").inner_text()
+    second.screenshot(path=str(ARTIFACTS / "viewer-second-tab.png"))
 
 
-def test_a_ram_shows_in_every_tab_and_any_tab_can_cancel_it(browser, server, problems, page):
+def test_a_ram_shows_in_every_tab_and_any_tab_can_cancel_it(page, small_page):
     _type(page, "Source pressure (MPa)", "0.3")        # too weak: runs to the longest trial
     _type(page, "Longest trial (s)", "15")
     page.get_by_text("Changed: press Ram").wait_for(timeout=SLOW)
-    second = _open(browser, server, problems)
+    second = small_page
     try:
         page.get_by_role("button", name="Ram", exact=True).click(timeout=SLOW)
         second.get_by_text("simulated").wait_for(timeout=SLOW)   # the other tab sees the ram
@@ -492,7 +575,6 @@ def test_a_ram_shows_in_every_tab_and_any_tab_can_cancel_it(browser, server, pro
         assert _status(page)[0] == "warn"
         assert not page.get_by_role("button", name="Cancel", exact=True).is_visible()
     finally:
-        second.close()
         _type(page, "Source pressure (MPa)", "3.9")
         _type(page, "Longest trial (s)", "6")
 

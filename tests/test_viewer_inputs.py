@@ -513,6 +513,13 @@ def test_the_guard_passes_only_checked_values(app):
     assert g.accepts(msg(app.motor_input, {"value": "rotary"}))
     assert not g.accepts(msg(app.motor_input, {"value": "steam"}))
     assert not g.accepts(msg(app.cancel_button, {"value": True}))       # hidden: no ram running
+    assert g.accepts(msg(app.mode_input, {"value": "ram"}))
+    assert not g.accepts(msg(app.mode_input, {"value": "flick"}))
+    assert g.accepts(msg(app.inputs["flick"], {"value": "none"}))
+    assert g.accepts(msg(app.close_up_button, {"value": True}))
+    assert not g.accepts(msg(app.close_up_button, {"removed": True}))
+    assert g.accepts(msg(app.jump_input, {"value": "reversal"}))        # one of this run's
+    assert not g.accepts(msg(app.jump_input, {"value": "the moon"}))
     assert not g.accepts(_messages.GuiUpdateMessage("no-such-uuid", {"value": True}))
 
 
