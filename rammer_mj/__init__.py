@@ -8,6 +8,7 @@ Public API::
     result = rammer_mj.run_trial(cfg)             # or engine="reference"
     result.summary["v_shell_end"], result["v_shell"]
     report = rammer_mj.inspect("inspection.toml", out="runs/insp")   # identify a gun, judge it
+    best = rammer_mj.optimize("OPT.toml", out="runs/opt")     # design keys for every case
 
 SI units throughout (m, kg, s, N, Pa, m³/s); elevation in degrees.
 """
@@ -15,6 +16,7 @@ SI units throughout (m, kg, s, N, Pa, m³/s); elevation in degrees.
 from .config import PARAMS, Config, ConfigError, load_config
 from .inspection import inspect
 from .model import MODEL_PATH, build_model, build_spec
+from .optimize import optimize  # the function; the package stays importable by name
 from .results import COLUMNS, TABLE1_SEPARATE_PROJECTILE, TrialResult, verdict
 from .simulation import REASONS, Simulation, run_trial
 from .stability import check_timestep, resolve_timestep, step_limits
@@ -37,6 +39,7 @@ __all__ = [
     "check_timestep",
     "inspect",
     "load_config",
+    "optimize",
     "resolve_timestep",
     "run_trial",
     "step_limits",

@@ -212,6 +212,7 @@ _PLUGINS: list[tuple[str, str]] = [
     ("rammer_mj.studies.cli", "register"),    # compare, sweep
     ("rammer_mj.staticforce", "register"),
     ("rammer_mj.inspection.cli", "register"),
+    ("rammer_mj.optimize.cli", "register"),    # optimize
     ("viewer.cli", "register"),
 ]
 

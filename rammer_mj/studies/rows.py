@@ -28,7 +28,7 @@ from typing import Any
 from ..config import PARAMS, param
 from ..table1 import VERDICTS
 
-__all__ = ["ROW_TAIL", "SUMMARY_COLUMNS", "ReadResult", "csv_line", "input_cell",
+__all__ = ["EXTRA_COLUMNS", "ROW_TAIL", "SUMMARY_COLUMNS", "ReadResult", "csv_line", "input_cell",
            "parquet_bytes", "read_results", "read_rows", "row_columns", "table_csv"]
 
 # The summary keys of a trial that become columns (results.make_result, less "config"
@@ -41,22 +41,32 @@ _SUMMARY_TYPES: dict[str, str] = {
     "steps": "int",
 }
 SUMMARY_COLUMNS = tuple(_SUMMARY_TYPES)
+# Summary keys a study may ask for beyond those (``Study.meta["extra_columns"]``, e.g. an
+# optimisation constraining the cycle's outcome, MODEL.md §7d); a sweep's rows do not carry them.
+_EXTRA_TYPES: dict[str, str] = {
+    "outcome": "str", "s_max": "float", "f_band_max": "float", "f_retention": "float",
+    "retention_margin": "float", "t_reverse": "float", "f_held": "float", "cycle_time": "float",
+    "oil_cycle": "float", "p1_max_cycle": "float", "p2_max_cycle": "float",
+    "f_link_max": "float", "suspect": "bool",
+}
+EXTRA_COLUMNS = tuple(_EXTRA_TYPES)
 # After the summary: the step used [s], the warnings (joined by " | "), the error.
 ROW_TAIL = ("timestep", "warnings", "error")
-_TYPES = {**_SUMMARY_TYPES, "index": "int", "timestep": "float", "warnings": "str",
+_TYPES = {**_EXTRA_TYPES, **_SUMMARY_TYPES, "index": "int", "timestep": "float", "warnings": "str",
           "error": "str"}
 # Cells a normal (not failed) row must have; the rest may be empty (e.g. t_ram unrammed).
 _REQUIRED = ("engine", "motor", "rammed", "reason", "verdict", "p1_max", "p2_max",
              "p1_mean_steady", "p2_mean_steady", "q_supply_mean", "v_shell_max", "cavitation",
              "t_end", "steps", "timestep")
 _WORDS = {"engine": ("mujoco", "reference"), "verdict": VERDICTS,
-          "motor": param("motor").choices}
+          "motor": param("motor").choices, "outcome": ("seated", "fell back", "not rammed")}
 _PARAM = {p.key: p for p in PARAMS}
 
 
-def row_columns(keys: Sequence[str]) -> list[str]:
-    """The columns of a study varying ``keys``."""
-    return ["index", *keys, *(c for c in SUMMARY_COLUMNS if c not in keys), *ROW_TAIL]
+def row_columns(keys: Sequence[str], extra: Sequence[str] = ()) -> list[str]:
+    """The columns of a study varying ``keys`` (and carrying the ``extra`` summary keys)."""
+    summary = [*SUMMARY_COLUMNS, *(c for c in extra if c not in SUMMARY_COLUMNS)]
+    return ["index", *keys, *(c for c in summary if c not in keys), *ROW_TAIL]
 
 
 def _fmt(v: Any) -> str:

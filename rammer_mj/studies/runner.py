@@ -116,7 +116,7 @@ def _run(study: Study, todo: Sequence[int], done: dict[int, dict[str, Any]], poo
 
 
 def run_trials(store, trials: Sequence[Mapping[str, Any]], pool: Pool, *,
-               progress: bool | None = False) -> list[dict[str, Any]]:
+               progress: bool | None = False, check: bool = True) -> list[dict[str, Any]]:
     """Rows for ``trials`` (inputs): from the store where it has them, else run and stored.
 
     For a study that grows as it goes (an optimiser's generations, a fit's
@@ -124,11 +124,14 @@ def run_trials(store, trials: Sequence[Mapping[str, Any]], pool: Pool, *,
     (study.json rewritten), the missing ones run on ``pool``, each row appended
     as it finishes; the rows come back in the order of ``trials``.  Opened with
     ``resume=True``, a store finds what an earlier run finished, so nothing on
-    disk is computed again.
+    disk is computed again.  ``check=False``: a trial no engine would run is not a refusal
+    of the whole batch but its own row's ``error`` (an optimiser's design out of reach of
+    the step checks is a failed design, not the end of the run).
     """
     idx = store.extend(trials)
     todo = [i for i in dict.fromkeys(idx) if i not in store.rows]
-    check_trials(store.study, todo)
+    if check:
+        check_trials(store.study, todo)
     _run(store.study, todo, store.rows, pool, store, progress, store.out)
     return [store.rows[i] for i in idx]
 

@@ -18,7 +18,7 @@ from typing import Any
 
 from ..config import AUTO, Config, ConfigError, _coerce, param
 from .design import SAMPLINGS, grid, monte_carlo, normalize
-from .rows import row_columns
+from .rows import EXTRA_COLUMNS, row_columns
 from .vary import parse_vary, vary_error
 
 __all__ = ["FORMAT", "MODES", "Study", "StudyFileError", "base_inputs", "check_trials",
@@ -46,6 +46,10 @@ class Study:
         self.trials = [{k: normalize(k, v) for k, v in t.items()} for t in self.trials]
         if not self.trials:
             raise ConfigError("no trials; give at least one --vary value")
+        extra = self.meta.get("extra_columns", [])
+        if not isinstance(extra, list) or not all(c in EXTRA_COLUMNS for c in extra):
+            raise ConfigError(f"extra_columns {str(extra)[:60]} is not a list of "
+                              f"{', '.join(EXTRA_COLUMNS)}")
 
     @property
     def keys(self) -> list[str]:
@@ -57,7 +61,7 @@ class Study:
 
     @property
     def columns(self) -> list[str]:
-        return row_columns(self.keys)
+        return row_columns(self.keys, self.meta.get("extra_columns", ()))
 
     def base_inputs(self) -> dict[str, Any]:
         """The keys the base configuration sets (the rest are defaults or follow from them).

@@ -15,7 +15,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from ..config import Config, ConfigError
-from .rows import SUMMARY_COLUMNS
+from .rows import EXTRA_COLUMNS, SUMMARY_COLUMNS
 
 __all__ = ["default_workers", "one_line", "run_result", "run_row", "worker_init"]
 
@@ -33,8 +33,9 @@ def _config(base: Mapping[str, Any], inputs: Mapping[str, Any]) -> Config:
 
 
 def summary_row(s: Mapping[str, Any]) -> dict[str, Any]:
-    """A trial summary's row cells (:data:`SUMMARY_COLUMNS`, the step used, the warnings)."""
-    return {**{k: s.get(k) for k in SUMMARY_COLUMNS},
+    """A trial summary's row cells (:data:`SUMMARY_COLUMNS`, the step used, the warnings;
+    and the :data:`EXTRA_COLUMNS`, which only a study that asks for them keeps)."""
+    return {**{k: s.get(k) for k in (*SUMMARY_COLUMNS, *EXTRA_COLUMNS)},
             "timestep": s["config"]["solver"]["timestep"],
             "warnings": " | ".join(s.get("warnings") or ()) or None, "error": None}
 
