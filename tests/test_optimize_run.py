@@ -197,3 +197,51 @@ def test_resume_after_sigint_recomputes_nothing_on_disk(known, tmp_path):
     after = _trials_on_disk(out)
     assert all(after[i] == row for i, row in before.items())      # untouched
     assert again.x == res.x
+
+
+PARETO = f"""
+[set]
+"control.mode" = "ram"
+"mechanics.elevation_deg" = 30
+"solver.timestep" = {STEP}
+"solver.duration" = 3.0
+[variables]
+"source.pressure_mean" = [2.5e6, 4.5e6]
+[cases]
+"mechanics.tray_friction" = [0.15]
+[[objectives]]
+minimize = "t_ram"
+[[objectives]]
+minimize = "p1_max"
+[optimizer]
+seed = 1
+popsize = 5
+maxiter = 1
+polish = false
+pareto_points = 2
+[robustness]
+samples = 0
+"""
+
+
+def test_two_objectives_trace_a_front_that_trades_one_for_the_other(tmp_path):
+    prob = tmp_path / "pareto.toml"
+    prob.write_text(PARETO)
+    res = optimize(prob, tmp_path / "out", workers=2)
+    front = res.front
+    assert res.feasible and len(front) >= 3
+    j1 = [e.objectives[0] for e in front]
+    j2 = [e.objectives[1] for e in front]
+    # non-dominated: a shorter ram costs a higher peak pressure, all along the front
+    assert j1 == sorted(j1) and j2 == sorted(j2, reverse=True)
+    # and physically: the faster ram is the one with the higher supply pressure
+    p = [e.x[0] for e in front]
+    assert p == sorted(p, reverse=True)
+    # each ε optimum meets its ε, and a tighter ε costs a longer ram
+    assert len(res.epsilon) == 2
+    for eps, e in res.epsilon:
+        assert e.feasible and e.objectives[1] <= eps
+    assert res.epsilon[0][1].objectives[0] <= res.epsilon[1][1].objectives[0]
+    assert (tmp_path / "out" / "pareto.png").stat().st_size > 10_000
+    rows = list(csv.DictReader(open(tmp_path / "out" / "pareto.csv")))
+    assert len(rows) == len(front)

@@ -47,7 +47,8 @@ class OptimizeResult:
     designs: list[Evaluation]
     history: list[dict] = field(default_factory=list)
     front: list[Evaluation] | None = None
-    marked: list[Evaluation] = field(default_factory=list)
+    marked: list[Evaluation] = field(default_factory=list)      # the Pareto sweep's optima
+    epsilon: list[tuple[float, Evaluation]] = field(default_factory=list)  # (ε, its optimum)
     robustness: Any = None
     counts: dict[str, int] = field(default_factory=dict)
     out: Path | None = None
@@ -143,6 +144,7 @@ def optimize(problem, out: str | os.PathLike | None = None, *, executor=None,
             base = ev([p.base_x()], "base")[0]
             front = None
             marked: list[Evaluation] = []
+            eps_points: list[tuple[float, Evaluation]] = []
             if len(p.objectives) == 1:
                 s = search(ev, 0, x0=p.base_x())
                 history, top = s.history, s.best
@@ -153,6 +155,7 @@ def optimize(problem, out: str | os.PathLike | None = None, *, executor=None,
                 history = [h for s in fr.searches() for h in s.history]
                 top = fr.ends[0].best
                 marked = [s.best for s in fr.searches()]
+                eps_points = [(eps, s.best) for eps, s in fr.points]
                 front = non_dominated(ev.designs)
             feasible = top.feasible and None not in top.objectives
             if not feasible:    # the least violating of all designs met
@@ -164,7 +167,7 @@ def optimize(problem, out: str | os.PathLike | None = None, *, executor=None,
                 rob = robustness(p, top, store, pool, progress=progress)
         result = OptimizeResult(p, feasible, top if feasible else None,
                                 None if feasible else top, base, ev.designs, history, front,
-                                marked, rob, {"designs": len(ev.designs),
+                                marked, eps_points, rob, {"designs": len(ev.designs),
                                               "trials_on_disk": on_disk,
                                               "trials_computed": len(store.rows) - on_disk},
                                 None if tmp else folder)
