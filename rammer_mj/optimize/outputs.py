@@ -96,7 +96,9 @@ def figures(e: Evaluation) -> dict[str, Any]:
         xs = [float(r[key]) for r in e.rows if r.get(key) is not None]
         out[f"{key}_{how}"] = (min(xs) if how == "min" else max(xs)) if xs else None
     n = len(e.rows)
-    out["seated"] = f"{sum(1 for r in e.rows if r.get('outcome') == 'seated')}/{n}"
+    cycle = any(r.get("outcome") is not None for r in e.rows)   # None in ram mode
+    out["seated"] = f"{sum(1 for r in e.rows if r.get('outcome') == 'seated')}/{n}" \
+        if cycle else None
     out["within_table1"] = f"{sum(1 for r in e.rows if r.get('verdict') == 'within')}/{n}"
     return out
 
@@ -110,7 +112,8 @@ def _fig(key: str, v: float | None) -> str:
 
 def figures_text(e: Evaluation) -> list[str]:
     f = figures(e)
-    return [f"  seated {f['seated']} cases, within Table 1 {f['within_table1']}; "
+    seated = f"seated {f['seated']} cases, " if f["seated"] is not None else ""
+    return [f"  {seated}within Table 1 {f['within_table1']}; "
             f"shell velocity {_fig('v_shell_end', f['v_shell_end_min'])}–"
             f"{_fig('v_shell_end', f['v_shell_end_max'])}",
             f"  worst case: cycle {_fig('cycle_time', f['cycle_time_max'])}, oil "
@@ -161,6 +164,9 @@ def report_lines(problem: Problem, result) -> list[str]:
                  f"least-violating design #{e.index}: {js}, violation {e.violation:.3g}"]
         lines += [f"  fails {c} in case {','.join(map(str, v))}" for c, v in e.misses.items()
                   if v]
+    if result.front is not None:
+        lines.append(f"Pareto front: {len(result.front)} non-dominated designs (pareto.csv, "
+                     f"pareto.png); the optimum above is its J1 end")
     lines += design_lines(problem, e, base)
     lines += figures_text(e)
     if base is not None:

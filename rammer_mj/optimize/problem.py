@@ -181,9 +181,9 @@ def _variables(doc, where: str, base: Config) -> list[Variable]:
                        key)
         if not (isinstance(b, list) and len(b) == 2 and all(
                 isinstance(v, (int, float)) and not isinstance(v, bool) for v in b)):
-            raise _bad(w, f"= {str(b)[:40]} is not [lower, upper]; e.g. {key} = "
-                       f"[{p.default * 0.5:g}, {p.default * 2:g}]" if isinstance(
-                           p.default, float) and p.default else "is not [lower, upper]", key)
+            d = p.default if isinstance(p.default, float) and p.default else 1.0
+            raise _bad(w, f"= {str(b)[:40]} is not [lower, upper]; write e.g. "
+                       f"[{d * 0.5:g}, {d * 2:g}]", key)
         lo, hi = float(b[0]), float(b[1])
         if not (math.isfinite(lo) and math.isfinite(hi)):
             raise _bad(w, "bounds must be finite numbers", key)
