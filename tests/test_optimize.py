@@ -165,3 +165,24 @@ def test_a_problem_dict_gives_the_same_refusals():
     with pytest.raises(ConfigError, match="no design variables"):
         problem_from_dict({"cases": {"mechanics.elevation_deg": [0]},
                            "objective": {"minimize": "t_ram"}})
+
+
+def test_cases_as_a_list_and_as_seeded_draws_crossed_with_a_grid(tmp_path):
+    listed = GOOD.replace('[cases]\n"mechanics.elevation_deg" = [0, 30]\n',
+                          '[[case]]\nmotor = "rotary"\n"mechanics.elevation_deg" = 10\n'
+                          '[[case]]\nmotor = "linear"\n')
+    p = load_problem(_write(tmp_path, listed))
+    assert p.cases == [{"motor": "rotary", "mechanics.elevation_deg": 10.0}, {"motor": "linear"}]
+    drawn = GOOD.replace('"mechanics.elevation_deg" = [0, 30]',
+                         'motor = ["linear", "rotary"]\n[cases.monte_carlo]\nsamples = 3\n'
+                         'seed = 4\n"mechanics.tray_friction" = "uniform(0.1, 0.2)"')
+    a = load_problem(_write(tmp_path, drawn, "a.toml"))
+    b = load_problem(_write(tmp_path, drawn, "b.toml"))
+    assert len(a.cases) == 6 and a.cases == b.cases                 # seeded: the same draws
+    assert [c["motor"] for c in a.cases] == ["linear"] * 3 + ["rotary"] * 3
+    f = [c["mechanics.tray_friction"] for c in a.cases]
+    assert f[:3] == f[3:] and all(0.1 <= x <= 0.2 for x in f)       # the same draws per motor
+    # a draw outside the key's range is refused as sweep refuses it
+    with pytest.raises(ConfigError, match="outside the key's range"):
+        load_problem(_write(tmp_path, drawn.replace("uniform(0.1, 0.2)", "normal(0.1, 0.5)"),
+                            "c.toml"))

@@ -40,10 +40,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..config import Config, ConfigError, _flatten, load_config, param
-from ..studies.design import grid, monte_carlo, normalize
+from ..config import Config, ConfigError, load_config, param
+from ..studies.design import normalize
 from ..studies.study import with_auto_step
-from ..studies.vary import MAX_TRIALS
+from .cases import bad, keys_of, read_cases, read_robustness, table
 from .quantities import CYCLE_ONLY, NUMERIC, ROW_KEYS, WORDS, label
 
 __all__ = ["Constraint", "Objective", "Problem", "Variable", "load_problem"]
@@ -53,7 +53,6 @@ _TOP = ("config", "set", "variables", "cases", "case", "constraints", "objective
 _OPTIMIZER = {"seed": 0, "popsize": 5, "maxiter": 20, "tol": 0.01, "mutation": [0.5, 1.0],
               "recombination": 0.7, "init": "latinhypercube", "polish": True,
               "polish_xtol": 2e-3, "polish_maxiter": 40, "pareto_points": 4}
-_MC_SETTINGS = ("samples", "seed", "sampling")
 
 
 @dataclass(frozen=True)
@@ -149,207 +148,123 @@ class Problem:
         return Config({**given, **self.design(x)})
 
 
-def _bad(where: str, why: str, key: str | None = None) -> ConfigError:
-    return ConfigError(f"{where}: {why}", key)
-
-
-def _table(doc: Mapping[str, Any], name: str, where: str) -> dict[str, Any]:
-    t = doc.get(name, {})
-    if not isinstance(t, dict):
-        raise _bad(where, f"[{name}] must be a table")
-    return t
-
-
-def _keys(tree: Mapping[str, Any], where: str) -> dict[str, Any]:
-    """Flatten ``{"mechanics": {"clearance": ...}}`` and check each key exists."""
-    try:
-        flat = _flatten(tree)
-        for k in flat:
-            param(k)
-    except ConfigError as err:
-        raise _bad(where, str(err).removeprefix("config: "), err.key) from None
-    return flat
-
-
 def _variables(doc, where: str, base: Config) -> list[Variable]:
     out = []
-    for key, b in _keys(_table(doc, "variables", where), f"{where} [variables]").items():
+    for key, b in keys_of(table(doc, "variables", where), f"{where} [variables]").items():
         w = f"{where} [variables] {key}"
         p = param(key)
         if p.kind not in ("float", "optional") or key == "solver.timestep":
-            raise _bad(w, f"is not a numeric key ({p.range_text()}); put it in [cases] or [set]",
+            raise bad(w, f"is not a numeric key ({p.range_text()}); put it in [cases] or [set]",
                        key)
         if not (isinstance(b, list) and len(b) == 2 and all(
                 isinstance(v, (int, float)) and not isinstance(v, bool) for v in b)):
             d = p.default if isinstance(p.default, float) and p.default else 1.0
-            raise _bad(w, f"= {str(b)[:40]} is not [lower, upper]; write e.g. "
+            raise bad(w, f"= {str(b)[:40]} is not [lower, upper]; write e.g. "
                        f"[{d * 0.5:g}, {d * 2:g}]", key)
         lo, hi = float(b[0]), float(b[1])
         if not (math.isfinite(lo) and math.isfinite(hi)):
-            raise _bad(w, "bounds must be finite numbers", key)
+            raise bad(w, "bounds must be finite numbers", key)
         if lo > hi:
-            raise _bad(w, f"bounds reversed ([{lo:g}, {hi:g}]); write [{hi:g}, {lo:g}]", key)
+            raise bad(w, f"bounds reversed ([{lo:g}, {hi:g}]); write [{hi:g}, {lo:g}]", key)
         if lo == hi:
-            raise _bad(w, f"lower = upper = {lo:g}; fix it under [set] instead", key)
+            raise bad(w, f"lower = upper = {lo:g}; fix it under [set] instead", key)
         for v in (lo, hi):
             try:
                 Config({**{k: base[k] for k in base.given}, key: v})
             except ConfigError as err:
-                raise _bad(w, f"bound {v:g} is outside what the key takes "
+                raise bad(w, f"bound {v:g} is outside what the key takes "
                            f"({str(err).removeprefix('config: ')})", key) from None
         out.append(Variable(key, lo, hi))
     if not out:
-        raise _bad(where, "no design variables; add [variables] with KEY = [lower, upper]")
+        raise bad(where, "no design variables; add [variables] with KEY = [lower, upper]")
     return out
-
-
-def _mc(spec: Mapping[str, Any], where: str, seed: int) -> list[dict[str, Any]]:
-    spec = dict(spec)
-    settings = {k: spec.pop(k) for k in _MC_SETTINGS if k in spec}
-    vary = _keys(spec, where)
-    samples = settings.get("samples")
-    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
-        raise _bad(where, f"samples = {samples!r}: give a whole number ≥ 1")
-    if not vary:
-        raise _bad(where, "nothing to draw; add KEY = \"uniform(a, b)\" (or another "
-                   "distribution)")
-    try:
-        return list(monte_carlo(vary, samples, settings.get("seed", seed),
-                                settings.get("sampling", "random")))
-    except ConfigError as err:
-        raise _bad(where, str(err).replace("--vary ", "").replace("--samples", "samples")
-                   .replace("--seed", "seed").replace("--sampling", "sampling"),
-                   err.key) from None
-
-
-def _cases(doc, where: str, seed: int) -> list[dict[str, Any]]:
-    if "cases" in doc and "case" in doc:
-        raise _bad(where, "give the cases as a [cases] grid or as [[case]] tables, not both")
-    listed: list[dict[str, Any]] | None = None
-    draws = None
-    if "case" in doc:
-        if not isinstance(doc["case"], list):
-            raise _bad(where, "[[case]] must be an array of tables")
-        listed = []
-        for n, c in enumerate(doc["case"], 1):
-            flat = _keys(c, f"{where} [[case]] #{n}")
-            for k, v in flat.items():
-                try:
-                    flat[k] = normalize(k, Config({k: v})[k])
-                except ConfigError as err:
-                    raise _bad(f"{where} [[case]] #{n}", str(err).removeprefix("config: "),
-                               k) from None
-            listed.append(flat)
-    elif "cases" in doc:
-        table = dict(_table(doc, "cases", where))
-        mc = table.pop("monte_carlo", None)
-        if mc is not None:
-            if not isinstance(mc, dict):
-                raise _bad(where, "[cases.monte_carlo] must be a table")
-            draws = _mc(mc, f"{where} [cases.monte_carlo]", seed)
-        flat = _keys(table, f"{where} [cases]")
-        if flat:
-            try:
-                listed = grid({k: v if isinstance(v, list) else [v] for k, v in flat.items()})
-            except ConfigError as err:
-                raise _bad(f"{where} [cases]", str(err).replace("grid: ", "").replace(
-                    "--vary ", ""), err.key) from None
-    cases = listed if listed is not None else [{}]
-    if draws is not None:
-        cases = [{**c, **d} for c in cases for d in draws]
-    if not cases or (listed is None and draws is None):
-        raise _bad(where, "zero operating cases; add [cases] (e.g. \"mechanics.elevation_deg\""
-                   " = [0, 75]) or [[case]] tables")
-    if len(cases) > MAX_TRIALS:
-        raise _bad(where, f"{len(cases)} cases; use fewer")
-    return cases
 
 
 def _constraint(c: Any, where: str) -> Constraint:
     if not isinstance(c, dict):
-        raise _bad(where, "must be a table with key = \"...\"")
+        raise bad(where, "must be a table with key = \"...\"")
     allowed = {"key", "equals", "min", "max", "table1", "margin"}
     extra = sorted(set(c) - allowed)
     if extra:
-        raise _bad(where, f"unknown field {extra[0]!r}; use {', '.join(sorted(allowed))}")
+        raise bad(where, f"unknown field {extra[0]!r}; use {', '.join(sorted(allowed))}")
     key = c.get("key")
     if key not in ROW_KEYS or key in ("engine", "motor", "steps"):
-        raise _bad(where, f"key = {key!r} is not a summary key a constraint can use; use one "
+        raise bad(where, f"key = {key!r} is not a summary key a constraint can use; use one "
                    f"of {', '.join(k for k in ROW_KEYS if k in NUMERIC or k in WORDS)}")
     forms = [f for f in ("equals", "min", "max", "table1") if f in c]
     if not forms:
-        raise _bad(where, f"{key}: say what it must meet (equals, min, max or table1 = true)")
+        raise bad(where, f"{key}: say what it must meet (equals, min, max or table1 = true)")
     if "equals" in c:
         if len(forms) > 1:
-            raise _bad(where, f"{key}: equals stands alone (drop min/max/table1)")
+            raise bad(where, f"{key}: equals stands alone (drop min/max/table1)")
         choices = WORDS.get(key, ())
         if key in NUMERIC:
-            raise _bad(where, f"{key} is a number; bound it with min = / max =")
+            raise bad(where, f"{key} is a number; bound it with min = / max =")
         if choices is not None and c["equals"] not in choices:
-            raise _bad(where, f"{key} = {c['equals']!r} cannot happen; use one of "
+            raise bad(where, f"{key} = {c['equals']!r} cannot happen; use one of "
                        f"{', '.join(map(str, choices))}")
         return Constraint(key, equals=c["equals"])
     if key not in NUMERIC:
-        raise _bad(where, f"{key} is not a number; require a value with equals = ...")
+        raise bad(where, f"{key} is not a number; require a value with equals = ...")
 
     def num(name: str) -> float | None:
         v = c.get(name)
         if v is None:
             return None
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise _bad(where, f"{key}: {name} = {v!r} is not a number")
+            raise bad(where, f"{key}: {name} = {v!r} is not a number")
         return float(v)
 
     lo, hi, margin = num("min"), num("max"), num("margin") or 0.0
     if c.get("table1") not in (None, True, False):
-        raise _bad(where, f"{key}: table1 = {c['table1']!r}; write table1 = true")
+        raise bad(where, f"{key}: table1 = {c['table1']!r}; write table1 = true")
     if c.get("table1"):
         if key != "v_shell_end":
-            raise _bad(where, f"table1 applies to v_shell_end (Table 1's ramming velocity), "
+            raise bad(where, f"table1 applies to v_shell_end (Table 1's ramming velocity), "
                        f"not {key}")
         if margin < 0:
-            raise _bad(where, f"margin = {margin:g}: give a margin ≥ 0 m/s inside the band")
+            raise bad(where, f"margin = {margin:g}: give a margin ≥ 0 m/s inside the band")
     elif "margin" in c:
-        raise _bad(where, f"{key}: margin goes with table1 = true; fold it into min/max")
+        raise bad(where, f"{key}: margin goes with table1 = true; fold it into min/max")
     if lo is not None and hi is not None and lo > hi:
-        raise _bad(where, f"{key}: min {lo:g} > max {hi:g}; swap them")
+        raise bad(where, f"{key}: min {lo:g} > max {hi:g}; swap them")
     return Constraint(key, lo=lo, hi=hi, table1=bool(c.get("table1")), margin=margin)
 
 
 def _objective(o: Any, where: str) -> Objective:
     if not isinstance(o, dict):
-        raise _bad(where, "must be a table with minimize = \"...\"")
+        raise bad(where, "must be a table with minimize = \"...\"")
     extra = sorted(set(o) - {"minimize", "over"})
     if extra:
-        raise _bad(where, f"unknown field {extra[0]!r}; use minimize and over")
+        raise bad(where, f"unknown field {extra[0]!r}; use minimize and over")
     m = o.get("minimize")
     if m is None:
-        raise _bad(where, "no objective; write minimize = \"cycle_time\" (or a weighted sum "
+        raise bad(where, "no objective; write minimize = \"cycle_time\" (or a weighted sum "
                    "{cycle_time = 1, oil_cycle = 0.5})")
     terms = {m: 1.0} if isinstance(m, str) else m
     if not isinstance(terms, dict) or not terms:
-        raise _bad(where, f"minimize = {str(m)[:40]}: give a key or a table of key = weight")
+        raise bad(where, f"minimize = {str(m)[:40]}: give a key or a table of key = weight")
     out = []
     for k, w in terms.items():
         if k not in NUMERIC:
-            raise _bad(where, f"minimize {k!r}: not a numeric summary key; use one of "
+            raise bad(where, f"minimize {k!r}: not a numeric summary key; use one of "
                        f"{', '.join(NUMERIC)}")
         if isinstance(w, bool) or not isinstance(w, (int, float)) or not 0 < abs(w) <= 1e3:
-            raise _bad(where, f"minimize {k} weight {w!r}: give a number, 0 < |w| ≤ 1000 "
+            raise bad(where, f"minimize {k} weight {w!r}: give a number, 0 < |w| ≤ 1000 "
                        "(per people's unit: s, L, kN, MPa)")
         out.append((k, float(w)))
     over = o.get("over", "max")
     if over not in ("max", "mean"):
-        raise _bad(where, f"over = {over!r}: use \"max\" (worst case) or \"mean\"")
+        raise bad(where, f"over = {over!r}: use \"max\" (worst case) or \"mean\"")
     return Objective(tuple(out), over)
 
 
 def _settings(doc, where: str) -> dict[str, Any]:
-    given = _table(doc, "optimizer", where)
+    given = table(doc, "optimizer", where)
     out = dict(_OPTIMIZER)
     for k, v in given.items():
         if k not in out:
-            raise _bad(f"{where} [optimizer]", f"unknown setting {k!r}; use "
+            raise bad(f"{where} [optimizer]", f"unknown setting {k!r}; use "
                        f"{', '.join(_OPTIMIZER)}")
         d = out[k]
         ok = (isinstance(v, bool) if isinstance(d, bool) else
@@ -361,29 +276,10 @@ def _settings(doc, where: str) -> dict[str, Any]:
               (isinstance(v, (int, float)) and 0 <= v <= 2) or (
                   isinstance(v, list) and len(v) == 2 and 0 <= v[0] <= v[1] <= 2))
         if not ok:
-            raise _bad(f"{where} [optimizer]", f"{k} = {v!r} is not a valid {k} (default "
+            raise bad(f"{where} [optimizer]", f"{k} = {v!r} is not a valid {k} (default "
                        f"{d!r})")
         out[k] = v
     return out
-
-
-def _robustness(doc, where: str, seed: int) -> dict[str, Any] | None:
-    if "robustness" not in doc:
-        return {"samples": 32, "seed": seed + 1, "sampling": "random", "vary": {}}
-    t = dict(_table(doc, "robustness", where))
-    w = f"{where} [robustness]"
-    out = {"samples": t.pop("samples", 32), "seed": t.pop("seed", seed + 1),
-           "sampling": t.pop("sampling", "random")}
-    if isinstance(out["samples"], bool) or not isinstance(out["samples"], int) or \
-            out["samples"] < 0:
-        raise _bad(w, f"samples = {out['samples']!r}: give a whole number ≥ 0 (0: none)")
-    out["vary"] = _keys(t, w)
-    if out["samples"]:
-        try:
-            monte_carlo(out["vary"], 2, out["seed"], out["sampling"])
-        except ConfigError as err:
-            raise _bad(w, str(err).replace("--vary ", "").replace("--", ""), err.key) from None
-    return out if out["samples"] else None
 
 
 def load_problem(path: str | Path) -> Problem:
@@ -408,40 +304,40 @@ def problem_from_dict(doc: Mapping[str, Any], where: str = "problem",
     """The problem a parsed OPT.toml holds (``folder``: where ``config =`` is relative to)."""
     unknown = sorted(set(doc) - set(_TOP))
     if unknown:
-        raise _bad(where, f"unknown section or key {unknown[0]!r}; use {', '.join(_TOP)}")
+        raise bad(where, f"unknown section or key {unknown[0]!r}; use {', '.join(_TOP)}")
     cfg_path = doc.get("config")
     if cfg_path is not None and not isinstance(cfg_path, str):
-        raise _bad(where, "config = must be the path of a configuration file")
+        raise bad(where, "config = must be the path of a configuration file")
     if cfg_path is not None and folder is not None:
         cfg_path = str(folder / cfg_path)
     try:
-        base = load_config(cfg_path, _keys(_table(doc, "set", where), f"{where} [set]"))
+        base = load_config(cfg_path, keys_of(table(doc, "set", where), f"{where} [set]"))
     except ConfigError as err:
-        raise _bad(where, str(err), err.key) from None
+        raise bad(where, str(err), err.key) from None
     settings = _settings(doc, where)
     variables = _variables(doc, where, base)
-    cases = _cases(doc, where, settings["seed"])
+    cases = read_cases(doc, where, settings["seed"])
     case_keys = {k for c in cases for k in c}
     clash = [v.key for v in variables if v.key in case_keys]
     if clash:
-        raise _bad(where, f"{clash[0]} is a design variable and a case key; keep it in one")
+        raise bad(where, f"{clash[0]} is a design variable and a case key; keep it in one")
     cons = doc.get("constraints", [])
     if not isinstance(cons, list):
-        raise _bad(where, "constraints must be [[constraints]] tables")
+        raise bad(where, "constraints must be [[constraints]] tables")
     constraints = [_constraint(c, f"{where} [[constraints]] #{n}") for n, c in
                    enumerate(cons, 1)]
     if "objective" in doc and "objectives" in doc:
-        raise _bad(where, "give [objective] (one) or [[objectives]] (one or two), not both")
+        raise bad(where, "give [objective] (one) or [[objectives]] (one or two), not both")
     objs = [doc["objective"]] if "objective" in doc else doc.get("objectives", [])
     if not isinstance(objs, list) or not objs:
-        raise _bad(where, "no objective; add [objective] with minimize = \"cycle_time\"")
+        raise bad(where, "no objective; add [objective] with minimize = \"cycle_time\"")
     if len(objs) > 2:
-        raise _bad(where, f"{len(objs)} objectives; give one, or two for a Pareto front")
+        raise bad(where, f"{len(objs)} objectives; give one, or two for a Pareto front")
     objectives = [_objective(o, f"{where} [objective]") for o in objs]
-    rob = _robustness(doc, where, settings["seed"])
+    rob = read_robustness(doc, where, settings["seed"])
     clash = [k for k in (rob or {}).get("vary", {}) if k in {v.key for v in variables}]
     if clash:
-        raise _bad(where, f"[robustness] draws {clash[0]}, a design variable; draw tolerances "
+        raise bad(where, f"[robustness] draws {clash[0]}, a design variable; draw tolerances "
                    "of the operating conditions")
     base = with_auto_step(base, [*case_keys, *(rob or {}).get("vary", {})])
     fill_keys = [k for k in (rob or {}).get("vary", {}) if k not in case_keys]
@@ -460,5 +356,5 @@ def _check_cycle_keys(prob: Problem, where: str) -> None:
     for case in prob.cases:
         mode = case.get("control.mode", prob.base["control.mode"])
         if mode == "ram":
-            raise _bad(where, f"{cyc[0]} has no value when control.mode = \"ram\" (no band, no "
+            raise bad(where, f"{cyc[0]} has no value when control.mode = \"ram\" (no band, no "
                        "reversal); set control.mode = \"cycle\", or use verdict/v_shell_end")
