@@ -184,5 +184,5 @@ def test_cases_as_a_list_and_as_seeded_draws_crossed_with_a_grid(tmp_path):
     assert f[:3] == f[3:] and all(0.1 <= x <= 0.2 for x in f)       # the same draws per motor
     # a draw outside the key's range is refused as sweep refuses it
     with pytest.raises(ConfigError, match="outside the key's range"):
-        load_problem(_write(tmp_path, drawn.replace("uniform(0.1, 0.2)", "normal(0.1, 0.5)"),
+        load_problem(_write(tmp_path, drawn.replace("uniform(0.1, 0.2)", "normal(-0.5, 0.1)"),
                             "c.toml"))
