@@ -525,7 +525,7 @@ def test_the_guard_passes_only_checked_values(app):
 
 def test_view_refuses_what_the_viewer_will_not_run_in_seconds():
     out = subprocess.run([sys.executable, "-m", "rammer_mj.cli", "view", "--set",
-                          "solver.duration=600"], capture_output=True, text=True,
+                          "solver.duration=100"], capture_output=True, text=True,
                          env=_env(), cwd=ROOT, timeout=60)
     assert out.returncode == 2
     lines = out.stderr.strip().splitlines()
