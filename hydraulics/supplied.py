@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 
+from .accumulator import ATMOSPHERE
 from .circuit import LinearCircuit, RotaryCircuit
 from .differential import DifferentialCircuit
 from .supply import SupplyNode
@@ -57,9 +58,14 @@ def supplied_stepper(circuit, cond, constant: bool):
     C01, bl1, l1, s1 = c1.C0, c1.bLS, c1.l0, c1.sign
     C02, bl2, l2, s2 = c2.C0, c2.bLS, c2.l0, c2.sign
     Z1, Z2, pv1, pv2 = c1.Z, c2.Z, c1.p_vap, c2.p_vap
-    node_rate = node.fused_rate()
-    pvs = node.p_vap
-    sqrt = math.sqrt
+    # the node's laws (SupplyNode.fused_rate, inlined: a test holds the two equal)
+    pump, accu = node.pump, node.accumulator
+    q_max, p_top, dp_c = pump.q_max, pump.cutoff_pressure, pump.dp_c
+    a_p, w_p = pump.ripple, 2.0 * math.pi * pump.frequency
+    p_rv, R_rv = node.relief.p_rv, node.relief.R_rv
+    V0, p0a, inv_n = accu.V0, accu.p0 + ATMOSPHERE, 1.0 / accu.n
+    C_line, pvs = node.C_line, node.p_vap
+    sqrt, sin = math.sqrt, math.sin
     g_fixed = tuple(cond(0.0)) if constant else None
     p1, p2, ps = circuit.p1, circuit.p2, node.p
     cav, cav_s, oil = circuit.cavitation, node.cavitation, circuit.oil
@@ -71,12 +77,12 @@ def supplied_stepper(circuit, cond, constant: bool):
         qin = qout = sup = 0.0
         if gs1:
             d = s - a
-            q = gs1 * d / sqrt(sqrt(d * d + pcr2))
+            q = gs1 * d / sqrt(sqrt(d * d + pcr2))                   # eqs. 13, 27 from p_s
             qin += q
             sup += q
         if gs2:
             d = s - b
-            q = gs2 * d / sqrt(sqrt(d * d + pcr2))
+            q = gs2 * d / sqrt(sqrt(d * d + pcr2))                   # §7c Q_2in from p_s
             qout -= q
             sup += q
         if gt1:
@@ -87,7 +93,7 @@ def supplied_stepper(circuit, cond, constant: bool):
             qout += gt2 * d / sqrt(sqrt(d * d + pcr2))
         if g21:
             d = b - a
-            q = g21 * d / sqrt(sqrt(d * d + pcr2))
+            q = g21 * d / sqrt(sqrt(d * d + pcr2))                   # eq. 14
             qin += q
             qout += q
         C1 = C01 + bl1 * (l1 + s1 * x)
@@ -96,13 +102,21 @@ def supplied_stepper(circuit, cond, constant: bool):
         C2 = C02 + bl2 * (l2 + s2 * x)
         if C2 < C02:
             C2 = C02
-        da = (qin - D1 * v - Z1 * a) / C1
-        db = (D2 * v - qout - Z2 * b) / C2
+        da = (qin - D1 * v - Z1 * a) / C1                             # eqs. 10, 25
+        db = (D2 * v - qout - Z2 * b) / C2                            # eqs. 11, 26
         if a <= pv1 and da < 0.0:
             da = 0.0
         if b <= pv2 and db < 0.0:
             db = 0.0
-        ds, q_p, q_rv = node_rate(tt, s, sup)                        # §8
+        f = (p_top - s) / dp_c                                        # compensator (§8)
+        f = 0.0 if f <= 0.0 else (1.0 if f >= 1.0 else f)
+        q_p = q_max * (1.0 + a_p * sin(w_p * tt)) * f                 # Q_p with ripple (§8)
+        q_rv = (s - p_rv) / R_rv if s > p_rv else 0.0                 # relief (§8)
+        pa = s + ATMOSPHERE
+        C = C_line + (V0 * (p0a / pa) ** inv_n * inv_n / pa if pa > p0a else 0.0)  # C_acc
+        ds = (q_p - sup - q_rv) / C                                   # the node (§8)
+        if s <= pvs and ds < 0.0:
+            ds = 0.0
         return da, db, ds, sup, q_p, q_rv, qin, qout
 
     def advance(t, dt, x, v, acc):

@@ -134,3 +134,27 @@ def test_retract_and_neutral_draw_from_the_node():
         out = adv(k * dt, dt, 0.5, 0.0, 0.0)
     assert out[3] == 0.0   # closed centre: no load, the node recovers toward cut-off
     assert out[4] > 4.0e6
+
+
+def test_the_inlined_node_law_is_the_supply_nodes():
+    """supplied.py inlines SupplyNode's laws for speed: a sealed drive (no load) steps p_s
+    as the node alone does, through the precharge and the compensator band."""
+    from hydraulics import CLOSED, SupplyNode, ValveRamp
+    from hydraulics.supplied import supplied_stepper
+
+    cfg = _node_cfg(motor="rotary")
+    c = circuit_from_config(cfg)
+    c.supply.p = 2.9e6                       # below the precharge: the accumulator empty
+    advance, sync = supplied_stepper(c, ValveRamp.steady(CLOSED).conductances, True)
+    alone = SupplyNode.from_config(cfg)
+    alone.reset(2.9e6)
+    dt = 1e-4
+    for k in range(3000):
+        out = advance(k * dt, dt, 0.0, 0.0, 0.0)
+        assert out[4] == pytest.approx(alone.p, rel=1e-12, abs=1e-6)
+        assert out[5] == pytest.approx(alone.pump.flow(k * dt, alone.p), rel=1e-12, abs=1e-18)
+        alone.advance(k * dt, dt, 0.0)
+    sync()
+    assert c.supply.p == pytest.approx(alone.p, rel=1e-12)
+    assert c.supply.v_pump == pytest.approx(alone.v_pump, rel=1e-12)
+    assert 2.9e6 < alone.p < cfg["supply.compensator_pressure"] + cfg["supply.compensator_band"]

@@ -29,10 +29,13 @@ _NAMES = {
     "source.pressure_amplitude": "source pulsation amplitude",
     "solver.timestep": "time step",
     "control.reverse_position": "reverse position",
+    "supply.pump_flow": "pump flow limit",        # MODEL.md §8
+    "source.kind": "source",
+    "linear.circuit": "linear circuit",
 }
 
 # (scale from SI, unit) for people; the default is the key's own unit.
-_UNITS = {"Pa": (1e-6, "MPa"), "N/m": (1e-3, "kN/m")}
+_UNITS = {"Pa": (1e-6, "MPa"), "N/m": (1e-3, "kN/m"), "m³/s": (1e3, "L/s")}
 
 
 def display(key: str) -> tuple[float, str]:
