@@ -9,8 +9,9 @@ the rotary motor §3b.  ``rammer-mj compare --designs original,regenerative,rota
 1. the designs side by side on the configuration's own source (a row each, per
    elevation);
 2. with the pump supply (``source.kind = "pump"``) a sweep over its flow limit
-   ``supply.pump_flow`` for the linear designs (the remark is about them; the
-   rotary motor is added when asked), each trial judged *good* when it rams
+   ``supply.pump_flow`` for every design asked (the remark is about the two
+   linear ones; the rotary motor draws a sixth of their oil), each trial judged
+   *good* when it rams
    within Table 1's velocity band and (cycle mode) seats the shell;
 3. for each design the flow limit at which it starts to fail — the smallest
    grid flow from which every larger one is good, bracketed by the largest
@@ -127,7 +128,7 @@ def compare_designs(config: Config, designs: Sequence[str], elevations: list[flo
     elevations = list(elevations or [config["mechanics.elevation_deg"]])
     flows = sorted(float(q) for q in (flows or FLOWS))
     cycle = config["control.mode"] == "cycle"
-    swept = [d for d in designs if d != "rotary"] or designs
+    swept = designs
     base_trials = [{**DESIGNS[d], "mechanics.elevation_deg": j}
                    for j in elevations for d in designs]
     pump = {"source.kind": "pump"}
