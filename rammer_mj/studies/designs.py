@@ -251,7 +251,13 @@ def sweep_lines(report: dict[str, Any]) -> list[str]:
     lines = [f"With the pump supply: the flow limit supply.pump_flow below which a design no "
              f"longer {what}"]
     for (j, d), (lo, hi) in report["thresholds"].items():
-        lines.append(f"  {j:>8g}°  {LABELS[d]:34s} good from {_ls(hi)}, fails at {_ls(lo)}")
+        if hi is None:
+            text = f"not good at any flow swept, up to {_ls(report['flows'][-1])}"
+        elif lo is None:
+            text = f"good at every flow swept, from {_ls(hi)}"
+        else:
+            text = f"good from {_ls(hi)}, fails at {_ls(lo)}"
+        lines.append(f"  {j:>8g}°  {LABELS[d]:34s} {text}")
     lines.append("The paper's remark (the original design fails where the regenerative does "
                  "not):")
     return lines + remark_lines(report)
