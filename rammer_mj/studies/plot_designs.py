@@ -37,7 +37,8 @@ def designs_figure(report):
     axes = fig.subplots(len(elevations), 1, squeeze=False)[:, 0]
     b = band(report["config"]["ammunition.kind"])
     for ax, j in zip(axes, elevations, strict=True):
-        for d in {r["design"] for r in report["sweep"]}:
+        swept = {r["design"] for r in report["sweep"]}
+        for d in [d for d in report["designs"] if d in swept]:   # in the order asked
             pts = [r for r in report["sweep"] if r["design"] == d and r["elevation_deg"] == j]
             q = [r["pump_flow"] * 1e3 for r in pts]
             v = [r["v_shell_end"] if r.get("v_shell_end") is not None else 0.0 for r in pts]
