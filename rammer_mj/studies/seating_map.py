@@ -168,22 +168,26 @@ class SeatingMap:
         return [[at.get((j, y), False) for j in self.elevations] for y in self.ys]
 
     def boundary(self, motor: str) -> dict[float, float | None]:
-        """Per elevation: the lowest grid value from which every higher one is seated."""
-        return boundary(self.cells(motor), self.elevations, self.ys)
+        """Per elevation: the lowest supply pressure from which every higher one is seated
+        (a friction map: the highest tray friction up to which every lower one is)."""
+        return boundary(self.cells(motor), self.elevations, self.ys,
+                        from_top=self.axis == "pressure")
 
 
 def boundary(cells: Sequence[Sequence[str | None]], elevations: Sequence[float],
-             ys: Sequence[float]) -> dict[float, float | None]:
+             ys: Sequence[float], from_top: bool = True) -> dict[float, float | None]:
     """Per elevation, the lowest ``y`` such that it and every higher ``y`` are seated
-    (None: the highest is not)."""
+    (None: the highest is not); ``from_top=False``: the highest ``y`` such that it and
+    every lower one are."""
     out: dict[float, float | None] = {}
+    order = range(len(ys) - 1, -1, -1) if from_top else range(len(ys))
     for k, j in enumerate(elevations):
-        low = None
-        for i in range(len(ys) - 1, -1, -1):
+        edge = None
+        for i in order:
             if cells[i][k] != "seated":
                 break
-            low = ys[i]
-        out[j] = low
+            edge = ys[i]
+        out[j] = edge
     return out
 
 
@@ -221,7 +225,8 @@ def map_lines(m: SeatingMap) -> list[str]:
                        + tail)
         b = m.boundary(motor)
         seated_from = [f"{j:g}° {'—' if y is None else f'{y * scale:g}'}" for j, y in b.items()]
-        out.append(f"    seated from (and above), by elevation: {'; '.join(seated_from)}"
+        how = "from (and above)" if m.axis == "pressure" else "up to (and below)"
+        out.append(f"    seated {how}, by elevation: {'; '.join(seated_from)}"
                    + (f" {unit}" if unit else ""))
     return out
 

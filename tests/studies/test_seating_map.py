@@ -164,3 +164,13 @@ def test_axis_values_are_people_units_in_si():
     assert axis_values("1:2:0.5", "pressure") == [1e6, 1.5e6, 2e6]
     assert axis_values("0:75:15", "elevation") == [0.0, 15.0, 30.0, 45.0, 60.0, 75.0]
     assert axis_values("0.2,0.1", "friction") == [0.1, 0.2]
+
+
+def test_the_boundary_reads_from_the_top_for_pressure_and_from_the_bottom_for_friction():
+    from rammer_mj.studies.seating_map import boundary
+
+    # rows: y = 1, 2, 3; columns: two elevations
+    cells = [["not rammed", "seated"], ["seated", "fell back"], ["seated", "seated"]]
+    assert boundary(cells, [0.0, 30.0], [1.0, 2.0, 3.0]) == {0.0: 2.0, 30.0: 3.0}
+    assert boundary(cells, [0.0, 30.0], [1.0, 2.0, 3.0], from_top=False) == {0.0: None,
+                                                                             30.0: 1.0}
