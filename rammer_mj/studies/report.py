@@ -109,6 +109,11 @@ def report_lines(study: Study, rows: Sequence[Mapping[str, Any]]) -> list[str]:
                 sh = s["shares"][o]
                 if sh.n:
                     out.append(f"    {o:<16s} {sh.text()}")
+            rammed = [r for r in grows if r.get("rammed") and r.get("engaged_at_end") is not None]
+            if rammed:
+                out.append("    still pushing    " + share(
+                    rammed, lambda r: r["engaged_at_end"]).text()
+                    + " of the rammed at the end position; the rest coast ahead")
             out.append("    outside Table 1  " + share(
                 grows, lambda r: r.get("verdict") in OUTSIDE).text()
                 + "; below, above or not rammed")
