@@ -112,7 +112,11 @@ def identity(cfg, varied=()) -> str:
         parts.append(f"tray friction f = {cfg['mechanics.tray_friction']:g}")
     if "mechanics.linkage_stiffness" not in varied:
         parts.append(f"k_RAM = {cfg['mechanics.linkage_stiffness'] / 1e3:g} kN/m")
-    if not varied & {"source.pressure_mean", "source.pressure_amplitude"}:
+    if cfg["source.kind"] == "pump":   # MODEL.md §8: the supply node instead of eq. 15
+        cut = cfg["supply.compensator_pressure"] + cfg["supply.compensator_band"]
+        parts.append(f"supply: pump {cfg['supply.pump_flow'] * 1e3:.2g} L/s, "
+                     f"{cut / 1e6:.2f} MPa")
+    elif not varied & {"source.pressure_mean", "source.pressure_amplitude"}:
         supply = f"supply {cfg['source.pressure_mean'] / 1e6:g} MPa"
         if cfg["source.pressure_amplitude"] > 0:
             supply += (f" ± {cfg['source.pressure_amplitude'] / 1e6:g} MPa at "

@@ -50,6 +50,8 @@ _SUMMARY_TYPES: dict[str, str] = {
     "reverse_cause": "str", "f_held": "float", "cycle_time": "float", "oil_cycle": "float",
     "p1_max_cycle": "float", "p2_max_cycle": "float", "f_link_max": "float",
     "engaged_at_end": "bool", "gap_at_end": "float", "suspect": "bool",
+    # MODEL.md §8, source.kind = "pump" only (empty for a pressure source)
+    "p_s_min": "float", "p_s_mean_steady": "float", "q_pump_mean": "float",
 }
 SUMMARY_COLUMNS = tuple(_SUMMARY_TYPES)
 # After the summary: the step used [s], the warnings (joined by " | "), the error.

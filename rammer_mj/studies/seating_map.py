@@ -103,6 +103,10 @@ def map_study(base: Config, elevations: Sequence[float], ys: Sequence[float],
         raise ConfigError("control.mode = ram has no seating outcome; the seating map runs the "
                           "whole cycle (MODEL.md §7): drop --set control.mode=ram")
     key = AXES[axis][0]
+    if axis == "pressure" and base["source.kind"] == "pump":
+        raise ConfigError("source.kind = pump: the supply pressure is the pump's compensator "
+                          "(MODEL.md §8), not source.pressure_mean; map over --friction, or "
+                          "drop --set source.kind=pump")
     motors = list(dict.fromkeys(motors))
     for m in motors:
         if m not in MOTORS:

@@ -142,6 +142,7 @@ def test_a_resumed_map_computes_nothing_that_is_on_disk(tmp_path, monkeypatch, c
     (["--pressure", "2", "--friction", "0.1"], "give one second axis"),
     (["--motors", "linear,diesel"], "'diesel' is not a motor"),
     (["--set", "control.mode=ram"], "control.mode = ram has no seating outcome"),
+    (["--set", "source.kind=pump"], "source.kind = pump: the supply pressure is the pump's"),
     (["--set", "mechanics.tray_fricton=0.2"], "mechanics.tray_friction"),
     (["--workers", "0"], "--workers 0"),
 ])
