@@ -52,7 +52,7 @@ def test_small_grid_rows_match_single_trials(tmp_path):
         # the sweep takes solver.timestep = "auto" when the configuration does not set it
         single = rammer_mj.run_trial(cfg.replace({**inputs, "solver.timestep": "auto"}))
         for key in sw.SUMMARY_COLUMNS:
-            assert row[key] == single.summary[key], (inputs, key)   # bit-identical
+            assert row[key] == single.summary.get(key), (inputs, key)   # bit-identical
         assert row["timestep"] == single.config["solver.timestep"] == \
             rammer_mj.stability.auto_timestep(cfg.replace(inputs))
         assert row["error"] is None and row["warnings"] is None
@@ -239,7 +239,7 @@ def test_interrupted_sweep_resumes_and_runs_each_trial_once(tmp_path, sig, worke
     cfg = rammer_mj.load_config(overrides={"mechanics.elevation_deg": probe[
         "mechanics.elevation_deg"], "solver.duration": 0.3, "solver.timestep": "auto"})
     summary = rammer_mj.run_trial(cfg).summary
-    assert all(probe[k] == summary[k] for k in sw.SUMMARY_COLUMNS)
+    assert all(probe[k] == summary.get(k) for k in sw.SUMMARY_COLUMNS)
 
     # A complete sweep resumes to nothing.
     again = main(["sweep", "--resume", "--out", str(out), "--quiet", "--no-plot"])
