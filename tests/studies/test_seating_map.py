@@ -175,3 +175,16 @@ def test_the_boundary_reads_from_the_top_for_pressure_and_from_the_bottom_for_fr
     assert boundary(cells, [0.0, 30.0], [1.0, 2.0, 3.0]) == {0.0: 2.0, 30.0: 3.0}
     assert boundary(cells, [0.0, 30.0], [1.0, 2.0, 3.0], from_top=False) == {0.0: None,
                                                                              30.0: 1.0}
+
+
+@pytest.mark.parametrize("extra, words", [
+    (["--set", "mechanics.elevation_deg", "45"], "'mechanics.elevation_deg' has no '='"),
+    (["--out", ""], "an empty folder name"),
+])
+def test_usage_slips_are_one_line_and_exit_2(tmp_path, monkeypatch, capsys, extra, words):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit) as stop:
+        main(["seating-map", *extra])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert stop.value.code == 2 and len(err) == 1 and words in err[0]
+    assert list(tmp_path.iterdir()) == []
