@@ -54,8 +54,9 @@ _SUMMARY_TYPES: dict[str, str] = {
     "p_s_min": "float", "p_s_mean_steady": "float", "q_pump_mean": "float",
 }
 SUMMARY_COLUMNS = tuple(_SUMMARY_TYPES)
-# Summary keys a study may ask for beyond those (``Study.meta["extra_columns"]``, e.g. an
-# optimisation constraining the cycle's outcome, MODEL.md §7d); a sweep's rows do not carry them.
+# Summary keys a study may name in ``Study.meta["extra_columns"]`` (an optimisation that
+# constrains the cycle's outcome, MODEL.md §7d).  Every row carries them now (they are among
+# SUMMARY_COLUMNS, issue 8), so the list only says which names such a study may give.
 _EXTRA_TYPES: dict[str, str] = {
     "outcome": "str", "s_max": "float", "f_band_max": "float", "f_retention": "float",
     "retention_margin": "float", "t_reverse": "float", "f_held": "float", "cycle_time": "float",
