@@ -50,10 +50,13 @@ _SUMMARY_TYPES: dict[str, str] = {
     "reverse_cause": "str", "f_held": "float", "cycle_time": "float", "oil_cycle": "float",
     "p1_max_cycle": "float", "p2_max_cycle": "float", "f_link_max": "float",
     "engaged_at_end": "bool", "gap_at_end": "float", "suspect": "bool",
+    # MODEL.md §8, source.kind = "pump" only (empty for a pressure source)
+    "p_s_min": "float", "p_s_mean_steady": "float", "q_pump_mean": "float",
 }
 SUMMARY_COLUMNS = tuple(_SUMMARY_TYPES)
-# Summary keys a study may ask for beyond those (``Study.meta["extra_columns"]``, e.g. an
-# optimisation constraining the cycle's outcome, MODEL.md §7d); a sweep's rows do not carry them.
+# Summary keys a study may name in ``Study.meta["extra_columns"]`` (an optimisation that
+# constrains the cycle's outcome, MODEL.md §7d).  Every row carries them now (they are among
+# SUMMARY_COLUMNS, issue 8), so the list only says which names such a study may give.
 _EXTRA_TYPES: dict[str, str] = {
     "outcome": "str", "s_max": "float", "f_band_max": "float", "f_retention": "float",
     "retention_margin": "float", "t_reverse": "float", "f_held": "float", "cycle_time": "float",

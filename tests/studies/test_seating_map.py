@@ -142,6 +142,7 @@ def test_a_resumed_map_computes_nothing_that_is_on_disk(tmp_path, monkeypatch, c
     (["--pressure", "2", "--friction", "0.1"], "give one second axis"),
     (["--motors", "linear,diesel"], "'diesel' is not a motor"),
     (["--set", "control.mode=ram"], "control.mode = ram has no seating outcome"),
+    (["--set", "source.kind=pump"], "source.kind = pump: the supply pressure is the pump's"),
     (["--set", "mechanics.tray_fricton=0.2"], "mechanics.tray_friction"),
     (["--workers", "0"], "--workers 0"),
 ])
@@ -164,3 +165,26 @@ def test_axis_values_are_people_units_in_si():
     assert axis_values("1:2:0.5", "pressure") == [1e6, 1.5e6, 2e6]
     assert axis_values("0:75:15", "elevation") == [0.0, 15.0, 30.0, 45.0, 60.0, 75.0]
     assert axis_values("0.2,0.1", "friction") == [0.1, 0.2]
+
+
+def test_the_boundary_reads_from_the_top_for_pressure_and_from_the_bottom_for_friction():
+    from rammer_mj.studies.seating_map import boundary
+
+    # rows: y = 1, 2, 3; columns: two elevations
+    cells = [["not rammed", "seated"], ["seated", "fell back"], ["seated", "seated"]]
+    assert boundary(cells, [0.0, 30.0], [1.0, 2.0, 3.0]) == {0.0: 2.0, 30.0: 3.0}
+    assert boundary(cells, [0.0, 30.0], [1.0, 2.0, 3.0], from_top=False) == {0.0: None,
+                                                                             30.0: 1.0}
+
+
+@pytest.mark.parametrize("extra, words", [
+    (["--set", "mechanics.elevation_deg", "45"], "'mechanics.elevation_deg' has no '='"),
+    (["--out", ""], "an empty folder name"),
+])
+def test_usage_slips_are_one_line_and_exit_2(tmp_path, monkeypatch, capsys, extra, words):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit) as stop:
+        main(["seating-map", *extra])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert stop.value.code == 2 and len(err) == 1 and words in err[0]
+    assert list(tmp_path.iterdir()) == []
