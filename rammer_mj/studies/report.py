@@ -41,7 +41,11 @@ def table_lines(rows: Sequence[Mapping[str, Any]], keys: Sequence[str]) -> list[
         if r.get("error"):
             cells += ["-", "-", "-", "-", "-", "-", "failed: " + r["error"][:70]]
         else:
-            cells += [r.get("verdict") or "", r.get("outcome") or "-",
+            # a run with warnings is never shown as a clean verdict (README: suspect)
+            verdict = r.get("verdict") or ""
+            if r.get("suspect") or r.get("warnings"):
+                verdict = f"{verdict} SUSPECT" if verdict else "SUSPECT"
+            cells += [verdict, r.get("outcome") or "-",
                       f"{r['t_ram']:.3f}" if r.get("t_ram") is not None else "-",
                       f"{r['v_shell_end']:.3f}" if r.get("v_shell_end") is not None else "-",
                       f"{r['s_max'] * 1e3:.1f}" if r.get("s_max") is not None else "-",
