@@ -149,7 +149,8 @@ def make_result(config: Config, engine: str, series: dict[str, np.ndarray], *,
 
     ``t_ram`` and the end velocities come from the engine (each locates the
     end position its own way); the peak and steady figures are computed here
-    from the series, over ``[0, t_ram]`` (or the whole run if not rammed).
+    from the series, over ``[0, t_ram]`` (if not rammed: up to the reversal in a cycle, else
+    the whole run).
 
     The cycle's keys (MODEL.md §7d, CYCLE.md) come from :func:`rammer_mj.outcome.outcome_keys`:
     ``x_rammer_end`` is the rammer's position at t_ram (else interpolated from the
@@ -166,7 +167,10 @@ def make_result(config: Config, engine: str, series: dict[str, np.ndarray], *,
         if name not in series:
             raise KeyError(f"engine {engine} did not produce column {name}")
     t = series["t"]
-    t_stop = t_ram if (rammed and t_ram is not None) else t_end
+    # the ram's figures end at the end position; a cycle that never got there, at its
+    # reversal (what follows is the return stroke, not the ram)
+    t_rev = cycle.get("t_reverse") if cycle else None
+    t_stop = t_ram if (rammed and t_ram is not None) else (t_rev if t_rev is not None else t_end)
     window = t <= t_stop + 1e-12
     steady = window & (t >= (1.0 - STEADY_FRACTION) * t_stop)
     if not np.any(steady):

@@ -121,7 +121,10 @@ def summarise(run, segments, reason: str, steps: int) -> tuple[dict, list[str]]:
     t_end = run.t_end
     rammed = st.t_ram is not None
     cycle = not run.ram
-    t_stop = st.t_ram if rammed else t_end
+    # the ram's figures end at the end position; a cycle that never got there, at its
+    # reversal (what follows is the return stroke, not the ram)
+    t_stop = st.t_ram if rammed else (st.t_reverse if cycle and st.t_reverse is not None
+                                      else t_end)
     t_lo = (1.0 - STEADY_FRACTION) * t_stop
     D = _Dense(run, segments, (t_lo, t_stop))
     y_ram = st.y_ram
