@@ -31,6 +31,7 @@ import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
+
 ARTIFACTS = Path(os.environ.get("RAMMER_SHOTS") or ROOT / "test-artifacts")
 CHROMIUM = os.environ.get("RAMMER_CHROMIUM", "/usr/bin/chromium")
 IN_CI = os.environ.get("CI", "").lower() not in ("", "0", "false", "no")
@@ -43,6 +44,14 @@ CHROMIUM_ARGS = [
 VIEWPORT = {"width": 1400, "height": 900}
 SMALL = {"width": 1024, "height": 700}
 SLOW = 90_000   # ms: software WebGL on a busy machine draws a moving scene at a few fps
+
+
+def _ctrl_c_default() -> None:
+    """In the child: SIGINT as a terminal's Ctrl-C finds it.  A test run started in the
+    background (a shell's ``&``) ignores SIGINT, its children inherit that, and Python
+    then installs no KeyboardInterrupt handler: the Ctrl-C tests would time out."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
 
 
 def _unavailable(reason: str) -> None:
@@ -79,9 +88,14 @@ def server():
     chromium = _chromium()
     env = dict(os.environ)
     env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
-    proc = subprocess.Popen([sys.executable, "-m", "rammer_mj.cli", "view", "--port",
-                             str(_free_port())], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, env=env, cwd=ROOT)
+    # `rammer-mj view`, with SIGUSR1 printing every thread's stack (if it ever hangs)
+    launch = ("import faulthandler, runpy, signal, sys; "
+              "faulthandler.register(signal.SIGUSR1, all_threads=True); "
+              "sys.argv = ['rammer-mj'] + sys.argv[1:]; "
+              "runpy.run_module('rammer_mj.cli', run_name='__main__')")
+    proc = subprocess.Popen([sys.executable, "-c", launch, "view", "--port", str(_free_port())],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+                            cwd=ROOT, preexec_fn=_ctrl_c_default)
     url = None
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and url is None:
@@ -587,6 +601,13 @@ def test_no_console_errors(page, problems):
 def test_ctrl_c_stops_the_server_cleanly(server, page):
     proc = server["proc"]
     proc.send_signal(signal.SIGINT)
-    _out, err = proc.communicate(timeout=30)
+    try:
+        _out, err = proc.communicate(timeout=30)
+    except subprocess.TimeoutExpired:
+        proc.send_signal(signal.SIGUSR1)             # its threads' stacks, to say where
+        time.sleep(2.0)
+        proc.kill()
+        _out, err = proc.communicate()
+        pytest.fail(f"rammer-mj view did not stop within 30 s of Ctrl-C:\n{err[-6000:]}")
     assert proc.returncode == 0, err
     assert "Traceback" not in err

@@ -38,6 +38,14 @@ from viewer.cli import free_port  # noqa: E402
 ROOT = Path(__file__).resolve().parent.parent
 
 
+def _ctrl_c_default() -> None:
+    """In the child: SIGINT as a terminal's Ctrl-C finds it.  A test run started in the
+    background (a shell's ``&``) ignores SIGINT, its children inherit that, and Python
+    then installs no KeyboardInterrupt handler: the Ctrl-C tests would time out."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+
 @contextlib.contextmanager
 def _server():
     with contextlib.redirect_stdout(io.StringIO()):
@@ -512,7 +520,7 @@ def test_view_serves_says_a_busy_port_and_stops_cleanly_on_ctrl_c():
         port = busy.getsockname()[1]
         proc = subprocess.Popen([sys.executable, "-m", "rammer_mj.cli", "view", "--port",
                                  str(port)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                text=True, env=_env(), cwd=ROOT)
+                                text=True, env=_env(), cwd=ROOT, preexec_fn=_ctrl_c_default)
         try:
             lines = []
             deadline = time.monotonic() + 60

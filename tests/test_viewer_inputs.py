@@ -31,6 +31,14 @@ from viewer.ramjob import RamJob  # noqa: E402
 ROOT = Path(__file__).resolve().parent.parent
 
 
+def _ctrl_c_default() -> None:
+    """In the child: SIGINT as a terminal's Ctrl-C finds it.  A test run started in the
+    background (a shell's ``&``) ignores SIGINT, its children inherit that, and Python
+    then installs no KeyboardInterrupt handler: the Ctrl-C tests would time out."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+
 @contextlib.contextmanager
 def _server():
     with contextlib.redirect_stdout(io.StringIO()):
@@ -398,7 +406,7 @@ def _view(*args: str):
         port = s.getsockname()[1]
     proc = subprocess.Popen([sys.executable, "-m", "rammer_mj.cli", "view", "--port", str(port),
                              *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env=_env(), cwd=ROOT)
+                            env=_env(), cwd=ROOT, preexec_fn=_ctrl_c_default)
     try:
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline:

@@ -205,5 +205,10 @@ class ConeView:
         self._key = None
 
     def release(self) -> None:
-        self._remove()
+        """Drop the nodes' handles once the server has stopped (nothing is sent)."""
+        self.nodes.clear()
+        self.label = None
+        self._label_at = None
+        self._band_node = None
+        self._key = None
         self.geo = None

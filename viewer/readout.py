@@ -283,6 +283,8 @@ def clock_html(run: Any, t: float) -> str:
             text += f" · shell {at('x_shell', 3)} m, {at('v_shell', 2)} m/s"
         if "x_rammer" in s:
             text += f" · rammer {at('x_rammer', 3)} m"
+            if "v_rammer" in s:                  # its sign says which way it goes
+                text += f", {at('v_rammer', 2)} m/s"
         if "distributor" in s:
             text += f" · distributor {s['distributor'][k]}"
         band = band_state(run, k)
