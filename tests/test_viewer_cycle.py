@@ -6,6 +6,7 @@ progress bar over the whole cycle."""
 from __future__ import annotations
 
 import contextlib
+import html
 import io
 import re
 from types import SimpleNamespace
@@ -279,8 +280,10 @@ def test_a_suspect_cycle_is_amber_with_its_warnings_never_green(app):
         assert s["outcome"] == "seated"
         text = app.readout.content
         head = re.search(r'<div id="rammer-headline".*?</div></div>', text, re.S).group(0)
-        assert GREEN not in head and head.count(f"color:{AMBER}") == 2
-        assert "SUSPECT" in head
+        # the outcome, the verdict and each warning beside them: amber, none green
+        assert GREEN not in head
+        assert head.count(f"color:{AMBER}") == 2 + len(s["warnings"])
+        assert "SUSPECT" in head and all(html.escape(w) in head for w in s["warnings"])
         row = re.search(r'data-field="Outcome"[^>]*>(.*?)</td>', text).group(1)
         assert f"color:{AMBER}" in row and GREEN not in row
         assert "linkage compressed" in text                  # the warning beside it

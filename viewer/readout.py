@@ -225,11 +225,10 @@ def readout_html(current: Any, previous: Any = None) -> str:
         if line is not None:
             banner.append(f'<div class="headline" style="color:{line[1]};font-weight:700">'
                           f"{html.escape(line[0])}</div>")
+    for w in s.get("warnings") or []:     # beside the verdict they make suspect
+        banner.append(f'<div class="warnings" style="color:{AMBER};font-size:0.95em">⚠ '
+                      f"{html.escape(str(w))}</div>")
     notes = [html.escape(identity(current.config))]
-    warnings = s.get("warnings") or []
-    if warnings:
-        notes.append(f'<span class="warnings" style="color:{AMBER}">⚠ '
-                     + html.escape("; ".join(str(w) for w in warnings)) + "</span>")
     kind = _kind(current.config)
     try:
         band = table1.band(kind)
