@@ -200,6 +200,7 @@ def test_the_cone_mark_is_where_the_band_front_is_at_the_end_position(app):
     assert np.allclose(front, mouth, atol=1e-9)
     names = [n.name for n in app.cone.nodes]
     assert any(n.endswith("/forcing_cone_mark") for n in names)
+    assert any(n.endswith("/forcing_cone_label") for n in names)
 
 
 def test_the_close_up_frames_the_band_and_the_cone_and_follows_the_device(monkeypatch):

@@ -4,7 +4,7 @@ The band's penetration ``s = x_s − L_ram`` is a few centimetres at most on a
 device five metres long, so the view marks it three ways: a brown ring (the
 band force's colour in ``ram.png``, ``rammer_mj.signals``) where the band's
 front edge stands when ``s = 0`` — the cone's mouth in the model's terms —
-with a short taper beyond it, the forcing cone; the band itself turns the
+with a short taper beyond it, the forcing cone (labelled so); the band itself turns the
 same brown while it is in the cone; and a label above the band says its
 depth and force in people's units.  "Close-up of the cone" points a tab's
 camera at that region from the side (:func:`close_up_points` gives what it
@@ -144,6 +144,13 @@ class ConeView:
         self.nodes.append(self.server.scene.add_cylinder(
             f"{parent}/forcing_cone_mouth", radius=r + 0.006, height=0.003, color=_BAND_RGB,
             opacity=0.8, position=geo["mouth"], wxyz=quat, cast_shadow=False))
+        # Named below the bore, always: it says what the brown ring is, and it makes the
+        # browser load the labels' font at once (the band's label, made later on a paused
+        # frame, is otherwise not drawn until the scene changes again).
+        self.nodes.append(self.server.scene.add_label(
+            f"{parent}/forcing_cone_label", "forcing cone",
+            position=geo["mouth"] + np.array([0.0, 0.0, -(r + 0.06)]), anchor="top-center",
+            font_screen_scale=0.8))
         b = model.body("shell").id
         above = geo["front"] * (_quat_mat(model.body_quat[b]).T @ geo["axis"])  # shell frame
         self._label_at = (f"{scene.root}/{body_name(model, b)}/band_label",
