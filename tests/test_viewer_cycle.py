@@ -6,6 +6,7 @@ progress bar over the whole cycle."""
 from __future__ import annotations
 
 import contextlib
+import html
 import io
 import re
 from types import SimpleNamespace
@@ -199,6 +200,7 @@ def test_the_cone_mark_is_where_the_band_front_is_at_the_end_position(app):
     assert np.allclose(front, mouth, atol=1e-9)
     names = [n.name for n in app.cone.nodes]
     assert any(n.endswith("/forcing_cone_mark") for n in names)
+    assert any(n.endswith("/forcing_cone_label") for n in names)
 
 
 def test_the_close_up_frames_the_band_and_the_cone_and_follows_the_device(monkeypatch):
@@ -279,8 +281,10 @@ def test_a_suspect_cycle_is_amber_with_its_warnings_never_green(app):
         assert s["outcome"] == "seated"
         text = app.readout.content
         head = re.search(r'<div id="rammer-headline".*?</div></div>', text, re.S).group(0)
-        assert GREEN not in head and head.count(f"color:{AMBER}") == 2
-        assert "SUSPECT" in head
+        # the outcome, the verdict and each warning beside them: amber, none green
+        assert GREEN not in head
+        assert head.count(f"color:{AMBER}") == 2 + len(s["warnings"])
+        assert "SUSPECT" in head and all(html.escape(w) in head for w in s["warnings"])
         row = re.search(r'data-field="Outcome"[^>]*>(.*?)</td>', text).group(1)
         assert f"color:{AMBER}" in row and GREEN not in row
         assert "linkage compressed" in text                  # the warning beside it
