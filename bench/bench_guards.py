@@ -178,8 +178,9 @@ START = 1e-2   # s: the largest step solver.timestep takes
 def onset() -> None:
     sim_mod.check_timestep = step_limits           # let every step run
     guards.MESH_SLACK = float("inf")               # the light rotor: its stability only
-    print(f"{'configuration':28s} {'check ms':>9s} {'binding':>10s} {'onset ms':>17s} "
-          f"{'onset/check':>11s}")
+    print(f"{'configuration':28s} {'check ms':>9s} {'binding':>8s} {'onset ms':>9s} "
+          f"{'onset/check':>11s} {'at the check':>13s}")
+    ratios = []
     for name, over in ONSET.items():
         lim = step_limits(load_config(overrides={**over, "control.mode": "ram"}))
         check = lim.dt_max
@@ -189,12 +190,24 @@ def onset() -> None:
         dt = START
         while _wrong(_run(over, dt), ref) and dt > check / 64:
             dt /= 2
-        last_wrong = 2 * dt if dt < START else None
-        text = f"{dt * 1e3:.3g}–{last_wrong * 1e3:.3g}" if last_wrong else f"> {dt * 1e3:.3g}"
-        ratio = f"{last_wrong / check:11.2f}" if last_wrong else "        n/a"
-        print(f"{name:28s} {check * 1e3:9.4f} {which:>10s} {text:>17s} {ratio}")
-    print("onset: right at the smaller step, wrong (guard-stopped or >20 % off) at the larger; "
-          "a ratio > 1 means the check refuses every step that was wrong")
+        at_check = "right" if not _wrong(_run(over, check), ref) else "WRONG"
+        if dt >= START:
+            above = f"> {START / check:.3g}"
+            print(f"{name:28s} {check * 1e3:9.4f} {which:>8s} {'> 10':>9s} {above:>11s} "
+                  f"{at_check:>13s}")
+            continue
+        lo, hi = dt, 2 * dt          # right at lo, wrong at hi: narrow it to ±9 %
+        for _ in range(4):
+            mid = (lo * hi) ** 0.5
+            lo, hi = (mid, hi) if not _wrong(_run(over, mid), ref) else (lo, mid)
+        onset_dt = (lo * hi) ** 0.5
+        ratios.append(onset_dt / check)
+        print(f"{name:28s} {check * 1e3:9.4f} {which:>8s} {onset_dt * 1e3:9.4g} "
+              f"{onset_dt / check:11.2f} {at_check:>13s}")
+    print(f"onset: where the trial turns wrong (a guard stops it, or >20 % of peak off a run at "
+          f"an eighth of the check's step), halving from {START * 1e3:g} ms then 4 bisections "
+          f"(±9 %); onset/check {min(ratios):.2f}–{max(ratios):.2f}: the check refuses every "
+          "step that was wrong where it is > 1")
 
 
 def main() -> None:

@@ -131,7 +131,7 @@ def test_any_valid_configuration_is_refused_cleanly_or_passes_the_invariants(ove
     except GuardError as err:
         msg = str(err)
         assert "\n" not in msg and msg.startswith("trial stopped at t = ")
-        event(f"stopped by a guard: {err.check}")
+        event(f"stopped by a guard: {err.check} ({over})")
         return
     event(f"ran: {r.summary['reason']}")
     _check_invariants(r, r.config)
