@@ -7,12 +7,14 @@ Public API::
     model = rammer_mj.build_model(cfg)            # mujoco.MjModel
     result = rammer_mj.run_trial(cfg)             # or engine="reference"
     result.summary["v_shell_end"], result["v_shell"]
+    # a result no device gives (unstable step, energy from nothing): rammer_mj.GuardError
     report = rammer_mj.inspect("inspection.toml", out="runs/insp")   # identify a gun, judge it
 
 SI units throughout (m, kg, s, N, Pa, m³/s); elevation in degrees.
 """
 
 from .config import PARAMS, Config, ConfigError, load_config
+from .guards import GuardError
 from .inspection import inspect
 from .model import MODEL_PATH, build_model, build_spec
 from .results import COLUMNS, TABLE1_SEPARATE_PROJECTILE, TrialResult, verdict
@@ -30,6 +32,7 @@ __all__ = [
     "TABLE1_SEPARATE_PROJECTILE",
     "Config",
     "ConfigError",
+    "GuardError",
     "Simulation",
     "TrialResult",
     "build_model",
