@@ -297,6 +297,17 @@ class TrialGuard:
         return (f"the coupled hydraulic-mechanical step is unstable (the chambers' hydraulic "
                 f"spring against the drive's mass, a small {what})")
 
+    def _mechanical_cause(self) -> str:
+        c = self.c_link
+        if c > 0:
+            m = 1.0 / (1.0 / self.M[self.iv_r, self.iv_r] + 1.0 / self.M[self.iv_s, self.iv_s])
+            tau = m / c
+            if tau < 10 * self.dt:
+                return (f"the linkage damper's time constant m/c_RAM = {tau * 1e6:.3g} µs is not "
+                        f"resolved by the {self.dt * 1e6:.3g} µs step (MuJoCo integrates it "
+                        "explicitly)")
+        return "a fast mechanical part (a stop, the linkage) is not resolved by the step"
+
     def _check_balance(self, t: float, final: bool = False) -> None:
         if not self.balance:
             return
@@ -315,7 +326,7 @@ class TrialGuard:
                        f"the mechanical energy balance does not close: {-r_m:.4g} J made "
                        f"between the drive's work {tt['drive']:.4g} J and the kinetic, potential, "
                        f"linkage, damping, friction and band energy ({-r_m / scale:.1%}; at most "
-                       f"{TOL_MECHANICAL:.0%})", self._cause())
+                       f"{TOL_MECHANICAL:.0%})", self._mechanical_cause())
 
     def residuals(self) -> tuple[float, float]:
         """(hydraulic, mechanical) residuals so far [J] (see the class docstring)."""
@@ -351,11 +362,7 @@ class TrialGuard:
         tt["dKE"] += float(KE[-1] - KE[0])
         tt["dPE"] -= float((Q[-1] - Q[0]) @ self.Fg)
         tt["damp"] += trap((V * V) @ self.damp)
-        comp = x_r - x_s - self.dx
-        cdot = v_r - v_s
-        f = self.k_link * comp + self.c_link * cdot
-        f_link = np.where((comp > 0) & (f > 0), f, 0.0)
-        tt["link"] += trap(f_link * cdot)
+        tt["link"] += self._linkage_work(x_r - x_s - self.dx, v_r - v_s)
         ds = np.diff(x_s)
         tt["tray"] += self.f_tray * float(np.abs(ds).sum())
         if self.cycle:
@@ -391,6 +398,28 @@ class TrialGuard:
         pc1, pc2 = p1 * C1, p2 * C2
         tt["compress"] += 0.5 * float(((pc1[1:] + pc1[:-1]) * np.diff(p1)).sum()
                                       + ((pc2[1:] + pc2[:-1]) * np.diff(p2)).sum())
+
+    def _linkage_work(self, comp: np.ndarray, cdot: np.ndarray) -> float:
+        """The work the bodies do on the linkage over each step, as the trial set it at the
+        step's start (simulation.py: "open" the dead-band spring alone, "push" spring and
+        damper, "released" neither): the spring's ½ k (c₁₊² − c₀₊²) exactly, the damper's
+        c ∫ċ² dt exact for an exponential ċ (a damper of c_RAM = 1e6 N·s/m relaxes in 11 µs,
+        a few steps: a trapezoid there makes a third too much) and linear across a zero."""
+        k, c, dt = self.k_link, self.c_link, self.dt
+        c0, c1 = comp[:-1], comp[1:]
+        push = (c0 > 0) & (k * c0 + c * cdot[:-1] > 0)
+        spring = (c0 <= 0) | push
+        e1, e0 = np.maximum(c1, 0.0) ** 2, np.maximum(c0, 0.0) ** 2
+        work = 0.5 * k * float((e1 - e0)[spring].sum())
+        if c > 0 and push.any():
+            a, b = cdot[:-1][push], cdot[1:][push]
+            a2, b2 = a * a, b * b
+            with np.errstate(divide="ignore", invalid="ignore"):
+                expo = (a2 - b2) / np.log(a2 / b2)
+            same = (a * b > 0) & (np.abs(a2 - b2) > 1e-12 * (a2 + b2))
+            q = np.where(same, expo, np.where(a * b > 0, a2, (a2 + a * b + b2) / 3.0))
+            work += c * dt * float(q.sum())
+        return work
 
     def _conductances(self, t: np.ndarray) -> list[np.ndarray]:
         """The distributor's five path conductances at times t (MODEL.md §3, §7c)."""

@@ -237,3 +237,18 @@ def test_a_guard_error_crosses_a_process_pool_whole():
                                                t=1.0, timestep=1e-4, retry=False)))
     assert (str(err), err.check, err.t, err.timestep, err.retry) == \
         ("trial stopped at t = 1 s: x", "energy", 1.0, 1e-4, False)
+
+
+def test_a_stiff_linkage_damper_found_by_the_property_test():
+    """Hypothesis found c_RAM = 1e6 N·s/m (its range's top) stopped by the mechanical energy
+    balance: the damper relaxes in m/c = 11 µs, and a trapezoid over the step made its
+    dissipation a third too large (a false stop at 7 µs, where the ram is exact).  Now the
+    damper's work is exact for an exponential: 7 µs passes with the balance closed; 29 µs
+    (2.6 time constants, at RK4's edge: the p1 peak 7 % low) is stopped naming the damper."""
+    over = {"mechanics.linkage_damping": 1e6, "solver.duration": 0.1}
+    s, _ = _sim(over, **{"solver.timestep": 7e-6})
+    r_h, r_m = s.guard.residuals()
+    assert abs(r_m) < 1e-3 * s.guard.tot["src"] and s.guard.tot["link"] > 0
+    with pytest.raises(GuardError) as err:
+        _sim(over, **{"solver.timestep": 2.9e-5})
+    assert err.value.check == "energy" and "linkage damper" in str(err.value)
