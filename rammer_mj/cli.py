@@ -14,7 +14,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from .config import PARAMS, ConfigError, load_config
+from .config import PARAMS, ConfigError, _echo, load_config
+from .guards import EXIT_GUARD, GuardError
 from .output import out_arg
 from .results import check_out_dir
 
@@ -35,8 +36,8 @@ class _SetAction(argparse.Action):
     def __call__(self, parser, namespace, value, option_string=None):
         if "=" not in value:
             raise argparse.ArgumentError(
-                self, f"{value!r} has no '='; write KEY=VALUE as one word, "
-                      f"e.g. --set {value.strip() or 'mechanics.elevation_deg'}=<value>")
+                self, f"{_echo(repr(value))} has no '='; write KEY=VALUE as one word, "
+                      f"e.g. --set {_echo(value.strip()) or 'mechanics.elevation_deg'}=<value>")
         setattr(namespace, self.dest, [*(getattr(namespace, self.dest) or []), value])
 
 
@@ -56,26 +57,64 @@ def default_out(kind: str) -> Path:
 
 
 class Progress:
-    """A tqdm bar over simulated time on a terminal (stderr); silent otherwise."""
+    """A tqdm bar on a terminal (stderr), silent otherwise: against the real end of the ram.
+
+    A ram ends at the end position, not at ``solver.duration`` (a cycle's 6 s, where a ram
+    ends near 0.9 s): attached to the running :class:`~rammer_mj.Simulation`, the bar follows
+    the shell's travel toward the end position, then, in a cycle, the rammer's way back,
+    with the simulated time beside it (:func:`progress_words`).
+    """
 
     def __init__(self, total: float, desc: str, enabled: bool | None = None):
         if enabled is None:
             enabled = sys.stderr.isatty()
         self.bar = None
+        self.sim = None
+        self.total = total
         if enabled:
             from tqdm import tqdm
 
-            self.bar = tqdm(total=round(total, 4), desc=desc, unit="s sim", leave=False,
-                            bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.3f}/{total:.3f} s "
-                                       "[{elapsed}<{remaining}]", file=sys.stderr)
+            self.prefix = desc
+            self.bar = tqdm(total=100, desc=desc, leave=False, file=sys.stderr,
+                            bar_format="{desc} {percentage:3.0f}%|{bar}| [{elapsed}]")
+
+    def attach(self, sim) -> None:
+        """Read positions from ``sim`` (called by Simulation.run; again on a retry)."""
+        self.sim = sim
+        self.phase = "ramming"
+        self.x_back = 0.0
+        hd = sim.handles
+        self._i = (hd.shell_qpos, hd.rammer_qpos)
 
     def __call__(self, t: float, t_max: float) -> None:
-        if self.bar is not None:
-            self.bar.update(round(t, 4) - self.bar.n)
+        if self.bar is None:
+            return
+        if self.sim is None:
+            share, words = t / t_max, f"simulated {t:.3f} of {t_max:g} s"
+        else:
+            cfg, q = self.sim.config, self.sim.data.qpos
+            x_s, x_r = float(q[self._i[0]]), float(q[self._i[1]])
+            if self.phase == "ramming" and x_s >= cfg["mechanics.ram_length"]:
+                self.phase, self.x_back = "returning", x_r
+            self.x_back = max(self.x_back, x_r)
+            share, words = progress_words(t, x_s, x_r, cfg["mechanics.ram_length"],
+                                          self.phase, self.x_back)
+        self.bar.n = round(100 * min(max(share, 0.0), 1.0), 1)
+        self.bar.set_description_str(f"{self.prefix}: {words}", refresh=True)
 
     def close(self) -> None:
         if self.bar is not None:
             self.bar.close()
+
+
+def progress_words(t: float, x_s: float, x_r: float, L: float, phase: str,
+                   x_back: float) -> tuple[float, str]:
+    """(share 0…1, words) of a running trial: the shell's way to the end position L, then
+    the rammer's way back from the furthest it got (``x_back``) to its stop."""
+    if phase == "ramming":
+        return x_s / L, f"simulated {t:.3f} s; shell {x_s * 1e3:.0f} of {L * 1e3:.0f} mm"
+    back = 1.0 - x_r / x_back if x_back > 0 else 1.0
+    return back, f"simulated {t:.3f} s; rammed, rammer returning, {x_r * 1e3:.0f} mm from its stop"
 
 
 def _mpa(p: float) -> str:
@@ -151,6 +190,10 @@ def format_summary(s: dict[str, Any]) -> str:
     lines.append(f"  p2 peak / steady   {_mpa(s['p2_max'])} / {_mpa(s['p2_mean_steady'])}"
                  + ("" if s.get("outcome") is None else
                     f"  (whole cycle peak {_mpa(s['p2_max_cycle'])})"))
+    if s.get("p_s_mean_steady") is not None:   # MODEL.md §8: the pump supply
+        lines.append(f"  supply p_s         steady {_mpa(s['p_s_mean_steady'])}, lowest "
+                     f"{_mpa(s['p_s_min'])} during the ram; pump delivers "
+                     f"{s['q_pump_mean'] * 1e3:.3f} L/s (steady)")
     lines.append(f"  mean supply flow   {s['q_supply_mean'] * 1e3:.3f} L/s "
                  f"({s['q_supply_mean']:.3e} m³/s) during the ram")
     cav = "YES: a pressure reached the vapour floor" if s["cavitation"] else "no"
@@ -225,7 +268,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("trial", help="run one trial (a ram, or the whole cycle) headless and "
                                      "write its results",
                        epilog=f"exit status: 0 done; 2 bad input (nothing written); "
-                              f"{EXIT_SUSPECT} with --strict, a suspect trial (results written)")
+                              f"{EXIT_SUSPECT} with --strict, a suspect trial (results written); "
+                              f"{EXIT_GUARD} the trial was stopped by a runtime check (a result "
+                              "no device can give: nothing written)")
     add_config_options(p)
     p.add_argument("--engine", choices=("mujoco", "reference"), default="mujoco",
                    help="mujoco (the simulation, default) or reference "
@@ -269,6 +314,9 @@ def main(argv: list[str] | None = None) -> int:
     except ConfigError as err:
         print(f"rammer-mj {args.command}: {err}", file=sys.stderr)
         return 2
+    except GuardError as err:  # an accepted input whose run is not the device's (issue 9)
+        print(f"rammer-mj {args.command}: {err}", file=sys.stderr)
+        return EXIT_GUARD
     except KeyboardInterrupt:
         print(f"rammer-mj {args.command}: interrupted", file=sys.stderr)
         return 130

@@ -9,12 +9,12 @@ design after every feasible one (:mod:`.evaluate`).  Files keep SI.
 from __future__ import annotations
 
 from ..studies.labels import column_label
-from ..studies.rows import EXTRA_COLUMNS, SUMMARY_COLUMNS
+from ..studies.rows import SUMMARY_COLUMNS
 
 __all__ = ["CYCLE_ONLY", "NUMERIC", "ROW_KEYS", "WORDS", "label", "scale"]
 
 # Every summary key a trial's row carries in an optimisation's store.
-ROW_KEYS = (*SUMMARY_COLUMNS, *EXTRA_COLUMNS)
+ROW_KEYS = SUMMARY_COLUMNS
 
 # (people's name, unit, scale from SI) beyond studies.labels' table.
 _MORE = {
@@ -29,6 +29,7 @@ _MORE = {
     "t_reverse": ("reversal at", "s", 1.0),
     "p1_max_cycle": ("peak p1 over the cycle", "MPa", 1e-6),
     "p2_max_cycle": ("peak p2 over the cycle", "MPa", 1e-6),
+    "gap_at_end": ("gap at the end position", "mm", 1e3),
 }
 
 # Keys with a number a constraint can bound and an objective can sum.
@@ -39,10 +40,11 @@ NUMERIC = ("t_ram", "v_shell_end", "v_rammer_end", "t_engage", "p1_max", "p2_max
 WORDS = {"outcome": ("seated", "fell back", "not rammed"),
          "verdict": ("within", "marginal", "below", "above", "not rammed"),
          "rammed": (True, False), "cavitation": (True, False), "suspect": (True, False),
-         "reason": None}
+         "engaged_at_end": (True, False),
+         "reverse_cause": ("pressure switch", "position switch", "timeout"), "reason": None}
 # None in a trial run with ram semantics (control.mode = "ram"): no band, no reversal.
 CYCLE_ONLY = ("outcome", "s_max", "f_band_max", "f_retention", "retention_margin",
-              "t_reverse", "f_held", "cycle_time")
+              "t_reverse", "reverse_cause", "f_held", "cycle_time")
 
 
 def label(key: str) -> tuple[str, str, float]:

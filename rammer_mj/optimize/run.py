@@ -27,7 +27,6 @@ from typing import Any
 from ..config import ConfigError
 from ..output import fsync_dir, out_path, write_atomic
 from ..studies.executor import Pool
-from ..studies.rows import EXTRA_COLUMNS
 from ..studies.store import STUDY_JSON, Store
 from ..studies.study import Study, check_trials
 from .batch import Evaluator
@@ -123,7 +122,7 @@ def optimize(problem, out: str | os.PathLike | None = None, *, executor=None,
         _open_folder(folder, resume)
     pool = Pool(executor, workers)
     study = Study(p.base, [p.trial(p.base_x(), c) for c in p.cases], "list",
-                  {"optimize": True, "extra_columns": list(EXTRA_COLUMNS)})
+                  {"optimize": True})
     store = Store(folder, study)
     try:
         store.open(resume, grows=True)

@@ -1,4 +1,4 @@
-"""The study commands: ``rammer-mj sweep`` and ``rammer-mj compare``.
+"""The study commands: ``rammer-mj sweep``, ``compare`` (``seating-map``: :mod:`.map_cli`).
 
 Conventions of every command: a bad input is one line naming the key and the
 fix, exit status 2, nothing written; people's units on screen.  A sweep exits
@@ -177,7 +177,8 @@ def cmd_sweep(args) -> int:
 def cmd_compare(args: argparse.Namespace) -> int:
     from ..cli import config_from_args, default_out
     from ..output import check_out_dir
-    from .compare import claims_lines, compare, table_lines, write
+    from .compare import claims_lines, compare, cycle_lines, table_lines, write
+    from .held import held_lines
 
     cfg = config_from_args(args)
     elevations = list(dict.fromkeys(args.elevation)) if args.elevation else None
@@ -187,13 +188,29 @@ def cmd_compare(args: argparse.Namespace) -> int:
         raise ConfigError(f"--workers {args.workers}: use a whole number ≥ 1")
     out = check_out_dir(args.out if args.out is not None else default_out("compare"),
                         kind="compare")
+    if args.designs:   # MODEL.md §8: the original cylinder, the regenerative, the rotary
+        from .designs import cmd_designs
+
+        return cmd_designs(args, cfg, elevations, out)
     report = compare(cfg, elevations, workers=args.workers,
                      progress=False if args.quiet else None)
     write(report, out)
     if not args.quiet:
+        from .labels import identity
+
         print("Linear (regenerative cylinder) against rotary (motor, pinion and rack), "
-              "same shell, tray and source\n")
+              "same shell, tray and source:")
+        print(identity(cfg, ["motor", "mechanics.elevation_deg"]) + "\n")
+        print("The ram (the paper's scope, to the end position):")
         print("\n".join(table_lines(report["rows"], report["elevations"])))
+        cyc = cycle_lines(report["rows"], report["elevations"])
+        if cyc:
+            print("\nThe cycle (MODEL.md §7: seating, reversal, return):")
+            print("\n".join(cyc))
+        held = held_lines(report.get("held") or {})
+        if held:
+            print()
+            print("\n".join(held))
         print()
         print("\n".join(claims_lines(report)))
         print(f"\nwritten {out}/compare.csv, compare.json, compare.png")
@@ -221,6 +238,9 @@ def _register_compare(sub) -> None:
     p.add_argument("--out", metavar="DIR", type=out_arg,
                    help="output folder (default rammer-runs/compare-<time>)")
     p.add_argument("--quiet", "-q", action="store_true", help="write the files only")
+    from .designs import add_design_options
+
+    add_design_options(p)   # --designs, --flows (MODEL.md §8)
     p.set_defaults(func=cmd_compare)
 
 
@@ -270,6 +290,9 @@ def _register_sweep(subparsers) -> None:
 
 
 def register(subparsers) -> None:
-    """Add ``rammer-mj compare`` and ``rammer-mj sweep`` to the command line."""
+    """Add ``rammer-mj compare``, ``sweep`` and ``seating-map`` to the command line."""
+    from .map_cli import register as register_map
+
     _register_compare(subparsers)
     _register_sweep(subparsers)
+    register_map(subparsers)

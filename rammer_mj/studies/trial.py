@@ -15,14 +15,18 @@ from collections.abc import Mapping
 from typing import Any
 
 from ..config import Config, ConfigError
-from .rows import EXTRA_COLUMNS, SUMMARY_COLUMNS
+from .rows import SUMMARY_COLUMNS
 
 __all__ = ["default_workers", "one_line", "run_result", "run_row", "worker_init"]
 
 
 def one_line(err: BaseException) -> str:
     """An exception as the one line a row or a message carries."""
-    text = str(err) if isinstance(err, ConfigError) else f"{type(err).__name__}: {err}"
+    from ..guards import GuardError
+
+    # a bad input and a trial stopped by a runtime guard carry their own one line
+    text = str(err) if isinstance(err, (ConfigError, GuardError)) else \
+        f"{type(err).__name__}: {err}"
     return " ".join(text.split()) or type(err).__name__
 
 
@@ -33,9 +37,8 @@ def _config(base: Mapping[str, Any], inputs: Mapping[str, Any]) -> Config:
 
 
 def summary_row(s: Mapping[str, Any]) -> dict[str, Any]:
-    """A trial summary's row cells (:data:`SUMMARY_COLUMNS`, the step used, the warnings;
-    and the :data:`EXTRA_COLUMNS`, which only a study that asks for them keeps)."""
-    return {**{k: s.get(k) for k in (*SUMMARY_COLUMNS, *EXTRA_COLUMNS)},
+    """A trial summary's row cells (:data:`SUMMARY_COLUMNS`, the step used, the warnings)."""
+    return {**{k: s.get(k) for k in SUMMARY_COLUMNS},
             "timestep": s["config"]["solver"]["timestep"],
             "warnings": " | ".join(s.get("warnings") or ()) or None, "error": None}
 
