@@ -3,7 +3,7 @@
     .venv/bin/python bench/bench_optimize.py [--repeat 2] [--cases 4] [--popsize 4]
 
 One optimisation (2 design variables — supply pressure and linkage stiffness —
-over ``--cases`` elevations, ram mode, solver.timestep = "auto"; DE with
+over ``--cases`` elevations, whole cycles, solver.timestep = "auto"; DE with
 ``--popsize`` × 2 designs a generation, 2 generations, no polish, no
 robustness) is run in a fresh folder with ``workers=1`` (the trials in this
 process) and ``workers=2`` (a pool of 2), in interleaved rounds, best of
@@ -11,10 +11,12 @@ process) and ``workers=2`` (a pool of 2), in interleaved rounds, best of
 the script checks.
 
 Figures: designs/s and trials/s of each; parallel efficiency
-``T(1 worker) / (2 · T(2 workers))`` (target ≥ 85 %); and the busy share at 2
+``T(1 worker) / (2 · T(2 workers))`` (target ≥ 85 %); the busy share at 2
 workers, the CPU time the two workers spent over 2 × the wall time (what is
 lost to the generations' barriers and the parent's own work, and to whatever
-else the shared machine runs).  The load average is printed before and after:
+else the shared machine runs); and the CPU ratio, the serial run's CPU time
+over the pooled run's (workers and parent): the work the pool adds, which the
+machine's load does not change.  The load average is printed before and after:
 on a busy machine the wall-clock ratio carries its noise.
 """
 
@@ -32,13 +34,14 @@ from rammer_mj.optimize import optimize, problem_from_dict
 
 def _problem(cases: int, popsize: int):
     return problem_from_dict({
-        "set": {"control.mode": "ram", "solver.timestep": "auto", "solver.duration": 3.0},
+        "set": {"solver.timestep": "auto"},
         "variables": {"source.pressure_mean": [2.5e6, 5.0e6],
                       "mechanics.linkage_stiffness": [1.0e5, 4.0e5]},
         "cases": {"mechanics.elevation_deg": [round(75.0 * i / max(cases - 1, 1), 3)
                                               for i in range(cases)]},
-        "constraints": [{"key": "v_shell_end", "table1": True, "margin": 0.5}],
-        "objective": {"minimize": "t_ram"},
+        "constraints": [{"key": "outcome", "equals": "seated"},
+                        {"key": "v_shell_end", "table1": True, "margin": 0.5}],
+        "objective": {"minimize": "cycle_time"},
         "optimizer": {"seed": 4, "popsize": popsize, "maxiter": 2, "polish": False},
         "robustness": {"samples": 0},
     }, "bench")
@@ -49,15 +52,17 @@ def _children_cpu() -> float:
     return r.ru_utime + r.ru_stime
 
 
-def _one(workers: int, cases: int, popsize: int) -> tuple[float, float, object]:
+def _one(workers: int, cases: int, popsize: int) -> tuple[float, float, float, object]:
+    """(wall, the workers' CPU, the whole run's CPU, (result, designs.csv))."""
     with tempfile.TemporaryDirectory() as d:
-        cpu0 = _children_cpu() if workers > 1 else time.process_time()
+        c0, p0 = _children_cpu(), time.process_time()
         t0 = time.perf_counter()
         res = optimize(_problem(cases, popsize), Path(d) / "o", workers=workers, plot=False)
         wall = time.perf_counter() - t0
-        cpu = (_children_cpu() if workers > 1 else time.process_time()) - cpu0
+        kids, own = _children_cpu() - c0, time.process_time() - p0
+        cpu = kids if workers > 1 else own
         designs = (Path(d) / "o" / "designs.csv").read_bytes()
-    return wall, cpu, (res, designs)
+    return wall, cpu, kids + own, (res, designs)
 
 
 def main() -> None:
@@ -70,14 +75,16 @@ def main() -> None:
           f"({os.cpu_count()} CPUs)")
     best = {1: None, 2: None}
     cpu = {1: 0.0, 2: 0.0}
+    total = {1: 0.0, 2: 0.0}
     out = {}
     for r in range(args.repeat):
         for w in (1, 2):
-            wall, c, (res, designs) = _one(w, args.cases, args.popsize)
-            print(f"  round {r + 1}, {w} worker{'s' if w > 1 else ''}: {wall:.1f} s, "
-                  f"{res.counts['designs']} designs, {res.counts['trials_computed']} trials")
+            wall, c, tot, (res, designs) = _one(w, args.cases, args.popsize)
+            print(f"  round {r + 1}, {w} worker{'s' if w > 1 else ''}: {wall:.1f} s wall, "
+                  f"{tot:.1f} s CPU, {res.counts['designs']} designs, "
+                  f"{res.counts['trials_computed']} trials")
             if best[w] is None or wall < best[w]:
-                best[w], cpu[w] = wall, c
+                best[w], cpu[w], total[w] = wall, c, tot
             out[w] = (res, designs)
     (r1, d1), (_, d2) = out[1], out[2]
     assert d1 == d2, "workers=1 and workers=2 evaluated different designs"
@@ -90,6 +97,8 @@ def main() -> None:
     print(f"parallel efficiency T1/(2·T2) = {100 * t1 / (2 * t2):.0f} % (target ≥ 85 %)")
     print(f"busy share at 2 workers (worker CPU / (2·wall)) = {100 * cpu[2] / (2 * t2):.0f} %; "
           f"serial run's CPU / wall = {100 * cpu[1] / t1:.0f} %")
+    print(f"CPU ratio serial / pooled (workers + parent) = {100 * total[1] / total[2]:.0f} %; "
+          f"CPU per trial {total[1] / n_t:.3f} s")
     print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
 
 
