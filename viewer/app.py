@@ -28,77 +28,39 @@ import sys
 import threading
 import time
 import traceback
-from dataclasses import dataclass
 from typing import Any
 
-import mujoco
-import numpy as np
 import viser
 
 import rammer_mj
 from rammer_mj import Config, ConfigError
 
 from . import guard
-from .cameras import PANEL_WIDTH, TabCameras
-from .fields import ADVANCED_FIELDS, FIELDS, Field, FieldError, check_viewer_limits, explain
+from .cameras import TabCameras
+from .cone import ConeView
+from .fields import (
+    ADVANCED_FIELDS,
+    ALL_FIELDS,
+    FIELDS,
+    Field,
+    FieldError,
+    check_viewer_limits,
+    explain,
+)
+from .gui import Controls
 from .playback import Playback
-from .plots import KINDS, PlotSet, RunCurves, empty_data, scales_config, series_config
+from .plots import PlotSet
 from .ramjob import Progress, RamJob
-from .readout import clock_html, readout_html, status_html, verdict_colour
+from .readout import identity, is_suspect, readout_html, status_html, verdict_colour
+from .runs import NO_MOMENT, Run, Stats, label, make_run, moments
 from .scene import DeviceScene
 
 __all__ = ["ADVANCED_FIELDS", "FIELDS", "Field", "Run", "ViewerApp", "verdict_colour"]
 
-EMPTY_RANGES = {"velocity": (-0.15, 3.15), "pressure": (-0.2, 4.2), "force": (-0.2, 4.2)}
 APPLY_DELAY = 0.35         # s of no typing before a typed value is applied
 
 
-@dataclass
-class Run:
-    """A finished trial, ready to play back."""
-
-    config: Config
-    result: Any
-    model: mujoco.MjModel
-    qpos: np.ndarray
-    t: np.ndarray
-    t_end: float
-    label: str
-    curves: RunCurves
-
-    @property
-    def summary(self) -> dict[str, Any]:
-        return self.result.summary
-
-    @property
-    def dt(self) -> float:
-        return float(self.config["solver.timestep"])
-
-    def index(self, t: float) -> int:
-        """The recorded sample nearest to playback time ``t`` (any recording rate)."""
-        k = int(np.searchsorted(self.t, float(t)))
-        if k <= 0:
-            return 0
-        if k >= len(self.t):
-            return len(self.t) - 1
-        return k if self.t[k] - t < t - self.t[k - 1] else k - 1
-
-
-@dataclass
-class Stats:
-    """Counters for the benchmark and the tests."""
-
-    frames: int = 0                       # pose updates sent
-    render_seconds: float = 0.0           # server time spent sending them (and GUI, plots)
-    click_time: float | None = None       # perf_counter() when Ram was accepted
-    run_ready_time: float | None = None   # the trial's result is in the scene
-    first_frame_time: float | None = None  # the first played frame of the newest run
-    rams: int = 0
-    cancelled: int = 0
-    framings: int = 0
-
-
-class ViewerApp(Playback):
+class ViewerApp(Playback, Controls):
     """The viewer on a viser server (``server`` given, or one made on ``host:port``)."""
 
     def __init__(self, config: Config | None = None, *, host: str = "127.0.0.1",
@@ -125,6 +87,7 @@ class ViewerApp(Playback):
         self.speed = 0.25
         self.error: str | None = None
         self.job: RamJob | None = None
+        self.cancelled_on_close = False        # close() stopped a running ram (Ctrl-C)
         self._dirty = False
         self._scene_run: Run | None = None     # the run whose model the scene shows
         self._last_tick = time.perf_counter()
@@ -144,7 +107,8 @@ class ViewerApp(Playback):
         server.scene.add_light_hemisphere("/lights/hemisphere", sky_color=(255, 255, 255),
                                           ground_color=(95, 95, 85), intensity=1.2)
         self.scene = DeviceScene(server, model)
-        self.scene.mark_end_position(self.base_config["mechanics.ram_length"])
+        self.cone = ConeView(server)
+        self._mark(self.base_config)
         self.cameras = TabCameras(server, model, self.base_config)
         self._build_gui()
         self._loop_thread: threading.Thread | None = None
@@ -156,101 +120,6 @@ class ViewerApp(Playback):
     @property
     def busy(self) -> bool:
         return self.job is not None
-
-    # ------------------------------------------------------------------ GUI
-
-    def _build_gui(self) -> None:
-        gui, cfg, allow = self.server.gui, self.base_config, self.guard.allow
-        gui.configure_theme(control_width="large", show_share_button=False,
-                            brand_color=(85, 94, 52))
-        gui.add_markdown("**Hydraulic rammer, 152 mm SPH Mod. 77** — set the inputs, press "
-                         "**Ram**, watch the shell go in.")
-        self.inputs: dict[str, Any] = {}
-        self._field_of: dict[int, Field] = {}
-        with gui.add_folder("Inputs"):
-            self.motor_input = allow(gui.add_dropdown(
-                "Motor", ("linear", "rotary"), initial_value=cfg["motor"],
-                hint="linear: cylinder and rod; rotary: motor, pinion and rack"),
-                guard.choice(("linear", "rotary")))
-            for f in FIELDS:
-                self._add_field(f)
-            with gui.add_folder("Advanced", expand_by_default=False):
-                for f in ADVANCED_FIELDS:
-                    self._add_field(f)
-        self.ram_button = allow(gui.add_button(
-            "Ram", color="green", icon=viser.Icon.PLAYER_TRACK_NEXT,
-            hint="run the trial with these inputs and play it"), guard.button)
-        self.cancel_button = allow(gui.add_button(
-            "Cancel", color="red", icon=viser.Icon.X, visible=False,
-            hint="stop the running ram (any tab can)"), guard.button)
-        self.progress = gui.add_progress_bar(0.0, visible=False, animated=True, color="green")
-        self.status = gui.add_html(status_html("Set the inputs and press Ram."))
-        with gui.add_folder("Result"):
-            self.readout = gui.add_html(readout_html(None))
-        with gui.add_folder("Playback"):
-            self.play_button = allow(gui.add_button("Play", icon=viser.Icon.PLAYER_PLAY,
-                                                    disabled=True), guard.button)
-            self.restart_button = allow(gui.add_button(
-                "Restart", icon=viser.Icon.PLAYER_SKIP_BACK, disabled=True), guard.button)
-            self.speed_input = gui.add_slider(
-                "Speed (×)", min=0.05, max=1.0, step=0.05, initial_value=self.speed,
-                marks=((0.05, "0.05"), (0.25, "0.25"), (0.5, "0.5"), (1.0, "1")),
-                hint="playback speed: 1 = real time")
-            allow(self.speed_input, guard.number(0.05, 1.0))
-            self.scrubber = gui.add_slider("Time (s)", min=0.0, max=1.0, step=0.001,
-                                           initial_value=0.0, disabled=True,
-                                           hint="drag to any moment of the ram")
-            allow(self.scrubber, lambda v: guard.number(0.0, float(self.scrubber.max))(v))
-            self.clock = gui.add_html(clock_html(None, 0.0))
-        # The curves in a panel of their own on the left, the controls on the right:
-        # the 3D view between them, covered by neither, everything visible at once.
-        gui.main_panel.dock_right()
-        gui.main_panel.set_width(PANEL_WIDTH)
-        self.plot_panel = gui.add_panel()
-        with self.plot_panel.add_tab("Curves", viser.Icon.CHART_LINE):
-            self.plots = {}
-            for kind, (title, _req, _opt) in KINDS.items():
-                self.plots[kind] = gui.add_uplot(
-                    empty_data(kind), series_config(kind), title=title,
-                    scales=scales_config(1.0, EMPTY_RANGES[kind]),
-                    axes=({"label": "t (s)"}, {}), legend={"show": True, "live": False},
-                    aspect=1.9)
-            self.clear_button = allow(gui.add_button(
-                "Clear previous run", icon=viser.Icon.TRASH, disabled=True, color="gray"),
-                guard.button)
-        self.plot_panel.dock_left()
-        self.plot_panel.set_width(PANEL_WIDTH)
-        self.frame_button = allow(gui.add_button(
-            "Frame the device", icon=viser.Icon.FOCUS_CENTERED, color="gray",
-            hint="point this tab's camera at the whole device"), guard.button)
-
-        self.ram_button.on_click(lambda ev: self.request_ram(client=ev.client))
-        self.cancel_button.on_click(lambda ev: self.cancel_ram())
-        self.play_button.on_click(lambda ev: self.toggle_play())
-        self.restart_button.on_click(lambda ev: self.restart())
-        self.clear_button.on_click(lambda ev: self.clear_previous())
-        self.frame_button.on_click(lambda ev: self.frame_device(ev.client))
-
-        @self.speed_input.on_update
-        def _(ev) -> None:
-            with self._lock:
-                self.speed = float(self.speed_input.value)
-
-        @self.scrubber.on_update
-        def _(ev) -> None:
-            if ev.client is None:
-                return  # the playback loop moved it
-            self.seek(float(self.scrubber.value))
-
-        self.motor_input.on_update(self._on_input)
-
-    def _add_field(self, f: Field) -> None:
-        handle = self.guard.allow(
-            self.server.gui.add_text(f.label, f.show(self.base_config[f.key]), hint=f.hint),
-            guard.text(64))
-        self.inputs[f.name] = handle
-        self._field_of[id(handle)] = f
-        handle.on_update(self._on_input)
 
     def _set_status(self, text: str, kind: str = "info") -> None:
         self.error = text if kind == "error" else None
@@ -264,7 +133,10 @@ class ViewerApp(Playback):
         motor = str(self.motor_input.value)
         if motor != self.base_config["motor"]:
             values["motor"] = motor
-        boxes = [*FIELDS, *ADVANCED_FIELDS]
+        mode = str(self.mode_input.value)
+        if mode != self.base_config["control.mode"]:
+            values["control.mode"] = mode
+        boxes = list(ALL_FIELDS)
         if self._last_field in boxes:    # the box just typed in speaks first
             boxes.remove(self._last_field)
             boxes.insert(0, self._last_field)
@@ -293,8 +165,8 @@ class ViewerApp(Playback):
             return  # set by the program (set_input calls apply_inputs itself)
         self._last_field = self._field_of.get(id(event.target))
         # Typing sends every keystroke: apply once the typing has paused.
-        self._apply_due = time.monotonic() + (0.0 if event.target is self.motor_input
-                                              else APPLY_DELAY)
+        self._apply_due = time.monotonic() + (
+            0.0 if event.target in (self.motor_input, self.mode_input) else APPLY_DELAY)
 
     def apply_inputs(self) -> Config | None:
         """Check the boxes; show the device at the new configuration, or the error.
@@ -312,7 +184,7 @@ class ViewerApp(Playback):
             self.playing = False
             self._scene_run = None
             self.scene.show(model)
-            self.scene.mark_end_position(cfg["mechanics.ram_length"])
+            self._mark(cfg)
             self._update_play_button()
             self.cameras.set_device(model, cfg)
         if not self.busy:
@@ -320,13 +192,32 @@ class ViewerApp(Playback):
         return cfg
 
     def set_input(self, name: str, value: Any) -> Config | None:
-        """Type into one box as a user would (``"motor"`` or a field name) and apply it."""
+        """Type into one box as a user would (``"motor"``, ``"mode"`` or a field name) and
+        apply it."""
         if name == "motor":
             self.motor_input.value = value
+        elif name == "mode":
+            self.mode_input.value = value
         else:
             self.inputs[name].value = str(value)
-            self._last_field = next(f for f in (*FIELDS, *ADVANCED_FIELDS) if f.name == name)
+            self._last_field = next(f for f in ALL_FIELDS if f.name == name)
         return self.apply_inputs()
+
+    def jump(self, moment: str) -> bool:
+        """Show a named moment of the current run (:func:`viewer.runs.moments`), paused."""
+        run = self.current
+        times = moments(run) if run is not None else {}
+        if moment in times:
+            self.seek(times[moment])
+        with self.server.atomic():
+            self.jump_input.value = NO_MOMENT
+        return moment in times
+
+    def _mark(self, cfg: Config) -> None:
+        """The end position's disc and the cone's mark for the scene's model."""
+        self.scene.mark_end_position(cfg["mechanics.ram_length"])
+        self.cone.sync(self.scene, cfg["mechanics.ram_length"])
+        self.cone.update(None, None)
 
     # ------------------------------------------------------------- ram
 
@@ -371,17 +262,7 @@ class ViewerApp(Playback):
         return True
 
     def _describe(self, cfg: Config) -> str:
-        return f"{cfg['motor']} motor, {cfg['mechanics.elevation_deg']:g}°"
-
-    def _label(self, cfg: Config, other: Config | None) -> str:
-        """Short name of a run: motor and elevation, plus what differs from ``other``."""
-        parts = [cfg["motor"], f"{cfg['mechanics.elevation_deg']:g}°"]
-        if other is not None:
-            for f in (*FIELDS[1:], *ADVANCED_FIELDS):
-                if cfg[f.key] != other[f.key]:
-                    unit = f" {f.unit}" if f.unit else ""
-                    parts.append(f"{f.name} {f.show(cfg[f.key])}{unit}")
-        return ", ".join(parts)
+        return f"{cfg['motor']} motor, {cfg['mechanics.elevation_deg']:g}°, {identity(cfg)}"
 
     def _on_progress(self, p: Progress) -> None:
         if self._stop.is_set():
@@ -389,25 +270,18 @@ class ViewerApp(Playback):
         job = self.job
         cfg = job.config if job is not None else self.base_config
         with self.server.atomic():
-            if p.fraction is not None:
-                self.progress.value = float(min(max(100.0 * p.fraction, 0.0), 100.0))
+            if p.overall is not None:
+                self.progress.value = float(min(max(100.0 * p.overall, 0.0), 100.0))
             self._set_status(f"Ramming: {self._describe(cfg)}: {p.text()}", "busy")
-
-    def _make_run(self, cfg: Config, result: Any) -> Run:
-        qpos = np.asarray(result.qpos, dtype=float)
-        label = self._label(cfg, None)
-        curves = RunCurves.from_result(result, label)
-        t = np.asarray(result.series["t"], dtype=float)
-        return Run(cfg, result, result.model, qpos, t, curves.t_end, label, curves)
 
     def _relabel(self) -> None:
         """Name the current and the previous run by what tells them apart."""
         cur, prev = self.current, self.previous
         if cur is not None:
-            cur.label = self._label(cur.config, prev.config if prev else None)
+            cur.label = label(cur.config, prev.config if prev else None)
             cur.curves.label = cur.label
         if prev is not None:
-            prev.label = self._label(prev.config, cur.config if cur else None)
+            prev.label = label(prev.config, cur.config if cur else None)
             prev.curves.label = prev.label
 
     def _finish_ram(self, job: RamJob) -> None:
@@ -430,7 +304,7 @@ class ViewerApp(Playback):
                                               file=sys.stderr)
                     self._set_status(f"the ram failed ({type(err).__name__}: {err})", "error")
             else:
-                self._show_run(self._make_run(job.config, job.result))
+                self._show_run(make_run(job.config, job.result))
         except Exception as err:  # noqa: BLE001 - keep serving, say what happened
             traceback.print_exc(file=sys.stderr)
             self._set_status(f"the ram's result could not be shown ({type(err).__name__})",
@@ -457,7 +331,7 @@ class ViewerApp(Playback):
             self._dirty = True
             self._last_tick = time.perf_counter()
             self.scene.show(run.model, run.qpos[0])
-            self.scene.mark_end_position(run.config["mechanics.ram_length"])
+            self._mark(run.config)
             self._scene_run = run
             self.cameras.set_device(run.model, run.config)
             self.stats.rams += 1
@@ -465,31 +339,39 @@ class ViewerApp(Playback):
             self._refresh_plots(full=True)
             self.scrubber.max = max(math.ceil(run.t_end * 1e3) / 1e3, 1e-3)
             self.scrubber.disabled = False
+            self.jump_input.options = (NO_MOMENT, *moments(run))
+            self.jump_input.value = NO_MOMENT
+            self.jump_input.disabled = False
             self.readout.content = readout_html(self.current, self.previous)
             self.clear_button.disabled = self.previous is None
             self._update_play_button()
         s = run.summary
+        who = identity(run.config)
         if s.get("rammed"):
             msg = (f"Rammed in {s['t_ram']:.3f} s at {s['v_shell_end']:.2f} m/s "
-                   f"({s.get('verdict')}); playing at {self.speed:g}×.")
+                   f"({s.get('verdict')}); playing at {self.speed:g}×. {who}.")
             if s.get("outcome"):
                 msg = f"{str(s['outcome']).capitalize()}. " + msg
-            self._set_status(msg, "ok")
+            clean = s.get("verdict") == "within" and s.get("outcome") in (None, "seated")
+            if is_suspect(s):
+                msg = "SUSPECT (warnings, see the result). " + msg
+            self._set_status(msg, "ok" if clean and not is_suspect(s) else "warn")
             try:   # a box changed to a bad value while the ram ran: say so again
                 self._validated()
             except ConfigError as err:
                 self._set_status(str(err), "error")
         else:
-            self._set_status(f"Not rammed: {s.get('reason')} at {s.get('t_end', 0.0):.3f} s.",
-                             "warn")
+            self._set_status(f"Not rammed: {s.get('reason')} at {s.get('t_end', 0.0):.3f} s. "
+                             f"{who}.", "warn")
 
     # ------------------------------------------------------------- camera
 
-    def frame_device(self, client: Any = None) -> None:
-        """Point the camera of ``client`` (or of every tab) at the whole device, and follow it."""
+    def frame_device(self, client: Any = None, target: str = "device") -> None:
+        """Point the camera of ``client`` (or of every tab) at the whole device (``target``
+        "device") or at the band and the cone ("cone"), and follow it."""
         clients = [client] if client is not None else list(self.server.get_clients().values())
         for c in clients:
-            self.cameras.frame(c)
+            self.cameras.frame(c, target)
 
     def _before_tick(self) -> None:
         """Apply typed values once the typing has paused (called by the playback loop)."""
@@ -534,6 +416,7 @@ class ViewerApp(Playback):
         if job is not None:
             job.cancel()
             stopped = job.join(timeout)
+            self.cancelled_on_close = job.cancelled
         if self._loop_thread is not None:
             self._loop_thread.join(timeout=2.0)
         try:
@@ -546,6 +429,7 @@ class ViewerApp(Playback):
                 self.job = None
                 self.current = self.previous = self._scene_run = None
                 self.plotset = None
+                self.cone.release()
                 self.scene.release()
             gc.collect()
         return stopped
