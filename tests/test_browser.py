@@ -26,11 +26,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import unavailable
 
 ROOT = Path(__file__).resolve().parent.parent
 ARTIFACTS = Path(os.environ.get("RAMMER_SHOTS") or ROOT / "test-artifacts")
 CHROMIUM = os.environ.get("RAMMER_CHROMIUM", "/usr/bin/chromium")
-IN_CI = os.environ.get("CI", "").lower() not in ("", "0", "false", "no")
 CHROMIUM_ARGS = [
     "--no-sandbox", "--headless=new", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
     "--disable-dev-shm-usage",  # a container's 64 MB /dev/shm crashes the renderer
@@ -43,9 +43,7 @@ SLOW = 90_000   # ms: software WebGL on a busy machine draws a moving scene at a
 
 
 def _unavailable(reason: str) -> None:
-    if IN_CI:
-        pytest.fail(f"{reason}: CI must run the browser tests", pytrace=False)
-    pytest.skip(reason)
+    unavailable(reason, what="the browser tests")
 
 
 try:

@@ -178,13 +178,9 @@ def _rows_written(path: Path) -> int:
                                           (signal.SIGKILL, 2)],
                          ids=["SIGINT-1-worker", "SIGTERM-2-workers", "SIGKILL-2-workers"])
 def test_interrupted_sweep_resumes_and_runs_each_trial_once(tmp_path, sig, workers):
-    if sig == signal.SIGKILL:
-        psutil = need("psutil")  # the orphaned workers are the point of this case
-    else:
-        try:
-            import psutil  # comes with distributed; without it the workers' exit is unchecked
-        except ImportError:
-            psutil = None
+    # every case checks that no worker outlives the sweep (after SIGKILL the orphaned
+    # workers are the point): psutil is a test dependency, missing it is no pass
+    psutil = need("psutil")
     out = tmp_path / "sweep"
     proc = _start_sweep(out, workers)
     deadline = time.monotonic() + 60
@@ -192,7 +188,9 @@ def test_interrupted_sweep_resumes_and_runs_each_trial_once(tmp_path, sig, worke
         assert proc.poll() is None, proc.communicate()
         assert time.monotonic() < deadline, "no rows written"
         time.sleep(0.005)
-    children = psutil.Process(proc.pid).children(recursive=True) if psutil else []
+    children = psutil.Process(proc.pid).children(recursive=True)
+    if workers > 1:
+        assert children, "no worker processes to watch: the exit check would be empty"
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     kept = sw.read_rows(out / "results.csv")
