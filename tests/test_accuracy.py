@@ -17,13 +17,19 @@ from rammer_mj.validation import BOUNDS, CASES, engine_errors
 RAM = {"control.mode": "ram"}
 
 
+class _Pairs(dict):
+    """(MuJoCo, reference) per case, run the first time a test asks for it (``-k`` one case
+    and only that case runs)."""
+
+    def __missing__(self, name):
+        cfg = load_config(overrides={**RAM, **CASES[name]})
+        self[name] = pair = (run_trial(cfg), run_trial(cfg, engine="reference"))
+        return pair
+
+
 @pytest.fixture(scope="module")
 def pairs():
-    out = {}
-    for name, over in CASES.items():
-        cfg = load_config(overrides={**RAM, **over})
-        out[name] = (run_trial(cfg), run_trial(cfg, engine="reference"))
-    return out
+    return _Pairs()
 
 
 @pytest.mark.parametrize("name", list(CASES))

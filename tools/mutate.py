@@ -47,24 +47,40 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 
-# group → (modules, the fast tests that guard them)
+# group → (modules, the fast tests that guard them: a few seconds to a minute a mutant)
+_ACC = "tests/test_accuracy.py::test_mujoco_matches_the_reference"
+_CYC = "tests/test_cycle.py::"
 GROUPS: dict[str, tuple[list[str], list[str]]] = {
     "hydraulics": (sorted(str(p.relative_to(ROOT)) for p in (ROOT / "hydraulics").glob("*.py")
                           if p.name != "__init__.py"),
                    ["tests/test_hydraulics.py", "tests/test_hydraulics_cycle.py",
-                    "tests/test_supply.py", "tests/test_accuracy.py"]),
+                    "tests/test_supply.py", f"{_ACC}[linear-default]", f"{_ACC}[rotary-default]",
+                    f"{_ACC}[linear-losses]", f"{_ACC}[linear-surging-source-30deg]"]),
     "results": (["rammer_mj/results.py", "rammer_mj/outcome.py"],
-                ["tests/test_verdict_edges.py", "tests/test_reference_summary.py",
-                 "tests/test_cycle.py"]),
+                ["tests/test_verdict_edges.py", "tests/test_output.py",
+                 f"{_CYC}test_ram_mode_has_no_band_no_reversal_and_none_for_the_cycle_keys",
+                 f"{_CYC}test_gap_at_the_end_position_when_the_shell_coasts_ahead",
+                 f"{_CYC}test_peak_above_table1_is_reported_even_when_the_end_velocity_is_inside",
+                 f"{_CYC}test_duration_exceeded_says_where_and_what_to_raise",
+                 f"{_CYC}test_seated_iff_the_band_holds_and_the_outcome_flips_at_the_threshold"]),
     "table1": (["rammer_mj/table1.py"],
-               ["tests/test_verdict_edges.py", "tests/test_cycle.py"]),
+               ["tests/test_verdict_edges.py", "tests/test_config_keys.py",
+                f"{_CYC}test_peak_above_table1_is_reported_even_when_the_end_velocity_is_inside"]),
     "seating": (["rammer_mj/seating.py"],
-                ["tests/test_cycle.py", "tests/test_reference_cycle_mujoco.py"]),
+                [f"{_CYC}test_a_free_shell_stops_at_the_energy_balance_depth",
+                 f"{_CYC}test_seated_iff_the_band_holds_and_the_outcome_flips_at_the_threshold",
+                 f"{_CYC}test_the_default_calibration_at_75_degrees",
+                 "tests/test_verdict_edges.py"]),
     "simulation": (["rammer_mj/simulation.py"],
-                   ["tests/test_accuracy.py", "tests/test_linkage_release.py",
-                    "tests/test_cycle.py"]),
+                   [f"{_ACC}[linear-default]", f"{_ACC}[rotary-default]",
+                    f"{_ACC}[linear-damped-2000]", f"{_ACC}[linear-surging-source-30deg]",
+                    f"{_ACC}[rotary-60deg]", "tests/test_accuracy_t_ram.py",
+                    "tests/test_linkage_release.py", "tests/test_model.py", "tests/test_paper.py",
+                    f"{_CYC}test_position_switch_reverses_at_the_flick_position",
+                    f"{_CYC}test_timeout_reverses_when_the_pressure_never_holds",
+                    "tests/test_verdict_edges.py"]),
     "config": (["rammer_mj/config.py"],
-               ["tests/test_config_keys.py", "tests/test_cli.py", "tests/test_cli_hints.py"]),
+               ["tests/test_config_keys.py", "tests/test_cli_hints.py", "tests/test_cli.py"]),
 }
 
 _SWAP_BIN = {ast.Add: ast.Sub, ast.Sub: ast.Add, ast.Mult: ast.Div, ast.Div: ast.Mult,
@@ -250,7 +266,8 @@ def main(argv: list[str] | None = None) -> int:
     results: dict[str, list[str]] = {}
     for g, m in todo:
         tests = args.tests or GROUPS[g][1]
-        tests = [t for t in tests if (work / t.split("::")[0]).exists()]
+        # a test file added after the copy was made (a later run's new tests) is left out
+        tests = [t for t in tests if ".py" not in t or (work / t.split("::")[0]).exists()]
         if g not in clean:
             status, secs = _run_tests(work, tests, timeout=3600)
             if status != "survived":
