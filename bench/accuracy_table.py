@@ -5,15 +5,20 @@
 
 Ram mode (rammer_mj.validation.CASES): max |Δv_shell| and max |Δv_rammer| as
 a share of the peak shell velocity, max |Δp| as a share of the peak pressure,
-|Δt_ram|, |Δv_shell_end|; bounds 1 %, 2 %, 2 %, 2 ms, 1 % (BOUNDS).
+|Δt_ram|, |Δv_shell_end|; each case is held to about twice its published figures
+(rammer_mj.validation.case_bounds; "**over**" marks a case beyond them).
 
 Cycle mode (CYCLE_CASES): max |Δv_shell|, max |Δv_rammer| as a share of each
 one's peak, max |Δp| as a share of the peak pressure (all but the impact
 windows), |Δs_max| relative, the outcomes, |Δcycle_time|; bounds 1 %, 1 %,
-2 %, 2 %, same, 5 ms (CYCLE_BOUNDS); then the reference's own figures and
+2 %, 2 %, same, 5 ms (CYCLE_BOUNDS), each case at about twice its published
+figures (cycle_case_bounds); then the reference's own figures and
 both engines' wall times, measured in this run.  Where the MuJoCo engine has
 no cycle yet (a cycle configuration ends at the end position), the row says
 so and gives the reference's figures alone.
+
+After each table: the rows for rammer_mj.validation.PUBLISHED / PUBLISHED_CYCLE, to paste
+there (and into the README) when a case is added or a figure improves.
 """
 
 import sys
@@ -37,16 +42,20 @@ def timed(fn):
 
 
 def ram_table() -> None:
+    rows = []
     print("| case | Δv_shell | Δv_rammer | Δp | Δt_ram | Δv_end | t_ram [s] | v_end [m/s] |")
     print("|---|---|---|---|---|---|---|---|")
     for name, over in CASES.items():
         cfg = load_config(overrides={"control.mode": "ram", **over})   # the paper's ram
         a, b = run_trial(cfg), run_trial(cfg, engine="reference")
         e = engine_errors(a, b)
-        flag = "" if within_bounds(e) else " **over**"
+        flag = "" if within_bounds(e, name) else " **over**"
+        rows.append(f'    "{name}": ({e["v_shell"] * 100:.3f}, {e["v_rammer"] * 100:.3f}, '
+                    f'{e["p"] * 100:.3f}, {e["t_ram"] * 1e3:.4f}, {e["v_end"] * 100:.4f}),')
         print(f"| {name}{flag} | {e['v_shell']:.3%} | {e['v_rammer']:.3%} | {e['p']:.3%} | "
               f"{e['t_ram'] * 1e3:.4f} ms | {e['v_end']:.4%} | {b.summary['t_ram']:.4f} | "
               f"{b.summary['v_shell_end']:.3f} |", flush=True)
+    print("\nrammer_mj.validation.PUBLISHED rows:\n" + "\n".join(rows))
 
 
 def _ref_figures(s) -> str:
@@ -59,6 +68,7 @@ def _ref_figures(s) -> str:
 
 
 def cycle_table() -> None:
+    rows = []
     print("| case | Δv_shell | Δv_rammer | Δp | Δs_max | outcome MuJoCo | Δcycle | "
           "t_ram [s] | v_end [m/s] | s_max [mm] | outcome | t_reverse [s] | cycle [s] | "
           "oil [L] | wall ref / MuJoCo [s] |")
@@ -73,10 +83,14 @@ def cycle_table() -> None:
                   flush=True)
             continue
         e = cycle_errors(a, b)
-        flag = "" if within_cycle_bounds(e) else " **over**"
+        flag = "" if within_cycle_bounds(e, name) else " **over**"
+        rows.append(f'    "{name}": ({e["v_shell"] * 100:.3f}, {e["v_rammer"] * 100:.3f}, '
+                    f'{e["p"] * 100:.3f}, {e["s_max"] * 100:.3f}, '
+                    f'{e["cycle_time"] * 1e3:.2f}),')
         print(f"| {name}{flag} | {e['v_shell']:.3%} | {e['v_rammer']:.3%} | {e['p']:.3%} | "
               f"{e['s_max']:.3%} | {a.summary['outcome']} | {e['cycle_time'] * 1e3:.2f} ms | "
               f"{ref} | {w_b:.2f} / {w_a:.2f} |", flush=True)
+    print("\nrammer_mj.validation.PUBLISHED_CYCLE rows:\n" + "\n".join(rows))
 
 
 def main() -> None:
@@ -87,4 +101,7 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    from _machine import machine_load
+
+    with machine_load():
+        main()

@@ -148,4 +148,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from _machine import machine_load
+
+    with machine_load():
+        sys.exit(main())

@@ -19,10 +19,15 @@ Figures: trials per second of each, side by side; parallel efficiency at 2 worke
 ``T(sweep, 1 worker) / T(loop) − 1`` (target ≤ 5 %); the speed-up of "auto".
 
 The machine may be shared, so wall-clock ratios between runs carry the noise of
-whatever else runs.  Two direct measures do not: the *machinery time*, the
-sweep's wall time less the time spent inside ``run_trial`` (in process), and the
-*busy share* at 2 workers, the time the workers spent inside ``run_trial`` over
-2 × the sweep's wall time.
+whatever else runs (the load average is printed before and after).  The
+*machinery time*, the sweep's wall time less the time spent inside ``run_trial``
+(in process), does not.  The *busy share* at 2 workers, the time the workers
+spent inside ``run_trial`` over 2 × the sweep's wall time, says how much of the
+pool's time the sweep's own machinery leaves idle; it says nothing about
+contention, since other jobs slow ``run_trial`` itself and that time counts as
+busy (a sweep can be 98 % busy at 85 % efficiency).  Two bare processes looping
+over half the trials each show what the machine gave two processes during this
+run; under contention that varies from run to run and bounds nothing.
 
 Part 2, accuracy of "auto".  On every validation case (``rammer_mj.validation.CASES``)
 the MuJoCo trial at the auto step against the same trial at 1e-4 s (end velocity, time to
@@ -216,12 +221,16 @@ def main(argv=None) -> int:
           f"({fine['s1'] / auto['s1']:.2f}× in one process); targets: efficiency ≥ 90 %, "
           "overhead ≤ 5 %")
     if "b2" in fine:
-        print(f"  (2 bare processes reach {100 * fine['loop'] / (2 * fine['b2']):.1f} % of 2× "
-              "on this machine: its ceiling)")
+        print(f"  (2 bare processes reached {100 * fine['loop'] / (2 * fine['b2']):.1f} % of 2× "
+              "in this run: what the machine gave two processes meanwhile, not a ceiling; "
+              "busy share is the pool's own idle time, not contention)")
     if not args.no_accuracy:
         accuracy()
     return 0
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from _machine import machine_load
+
+    with machine_load():
+        raise SystemExit(main())

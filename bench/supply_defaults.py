@@ -221,4 +221,7 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from _machine import machine_load
+
+    with machine_load():
+        sys.exit(main())

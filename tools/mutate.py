@@ -6,6 +6,7 @@
     python tools/mutate.py --group results --seed 2 --sample 60 --jobs 1
     python tools/mutate.py --rerun runs/mutants.jsonl      # the survivors of an earlier run
     python tools/mutate.py --list --group table1           # the mutants, nothing run
+    python tools/mutate.py --group simulation --sample 0 --where rammer_mj/simulation.py:240
 
 Not run in CI: a mutant costs one run of its group's tests (seconds to a minute).
 Each mutant changes one node of a module's syntax tree (``ast``):
@@ -231,6 +232,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--tests", nargs="+", help="run these tests instead of the group's")
     ap.add_argument("--out", default="runs/mutants.jsonl")
     ap.add_argument("--rerun", help="a --out file of an earlier run: its survivors again")
+    ap.add_argument("--where", action="append",
+                    help="only the mutants on this line, e.g. rammer_mj/simulation.py:240")
     ap.add_argument("--list", action="store_true", help="list the mutants, run nothing")
     ap.add_argument("--workdir", help="the private copy of the project (default: a temp dir)")
     args = ap.parse_args(argv)
@@ -246,7 +249,8 @@ def main(argv: list[str] | None = None) -> int:
             pool = []
             for mod in GROUPS[g][0]:
                 src = (ROOT / mod).read_text(encoding="utf-8")
-                pool += [{**m, "module": mod} for m in mutations(src)]
+                pool += [{**m, "module": mod} for m in mutations(src)
+                         if not args.where or f"{mod}:{m['line']}" in args.where]
             rng = random.Random(f"{args.seed}:{g}")
             picked = pool if args.sample <= 0 or args.sample >= len(pool) else \
                 rng.sample(pool, args.sample)
