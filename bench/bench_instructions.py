@@ -2,12 +2,14 @@
 
     python bench/bench_instructions.py [--motor linear rotary]
 
-Runs the same program three times under ``valgrind --tool=callgrind``: set up
+Runs the same program four times under ``valgrind --tool=callgrind``: set up
 only (imports, model, circuit), then set up + bare ``mj_step`` with a constant
-control for the ram's number of steps, then set up + the coupled trial.
-Subtracting the set-up count leaves (a) and (b) in instructions; their ratio
-does not depend on what else the machine is doing.  Needs valgrind (Debian's
-package of that name); takes about a minute per motor.
+control for the ram's number of steps, set up + bare ``mj_step`` replaying the
+trial's own drive sequence (a', the same trajectory, as in bench_core.py), then
+set up + the coupled trial.  Subtracting the set-up count leaves (a), (a') and (b)
+in instructions; their ratios do not depend on what else the machine is doing.
+The paper's ram (``control.mode = "ram"``).  Needs valgrind (Debian's package of
+that name); takes about a minute per motor.
 """
 
 from __future__ import annotations
@@ -21,15 +23,21 @@ import tempfile
 from pathlib import Path
 
 PROGRAM = r'''
-import sys, mujoco
+import sys, mujoco, numpy
 from rammer_mj import load_config
 from rammer_mj.simulation import Simulation
 mode, motor, steps, ctrl = sys.argv[1], sys.argv[2], int(sys.argv[3]), float(sys.argv[4])
-sim = Simulation(load_config(overrides={"motor": motor}))
+sim = Simulation(load_config(overrides={"motor": motor, "control.mode": "ram"}))
 model, data = sim.model, mujoco.MjData(sim.model)
+drive = numpy.load(sys.argv[5]).tolist()
 if mode == "bare":
     data.ctrl[0] = ctrl
     for _ in range(steps):
+        mujoco.mj_step(model, data)
+elif mode == "replay":
+    c = data.ctrl
+    for u in drive:
+        c[0] = u
         mujoco.mj_step(model, data)
 elif mode == "trial":
     sim.run()
@@ -52,23 +60,32 @@ def main() -> None:
     args = ap.parse_args()
     if shutil.which("valgrind") is None:
         sys.exit("bench_instructions: valgrind is not installed (apt-get install valgrind)")
+    import numpy as np
+
     from rammer_mj import load_config, run_trial
 
     with tempfile.TemporaryDirectory() as tmp:
         script = Path(tmp) / "program.py"
         script.write_text(PROGRAM)
         for motor in args.motor:
-            cfg = load_config(overrides={"motor": motor})
+            cfg = load_config(overrides={"motor": motor, "control.mode": "ram"})
             r = run_trial(cfg)
             i = cfg["rotary.pinion_radius"] if motor == "rotary" else 1.0
-            steps, ctrl = r.summary["steps"], float((r["force_ram"] * i).mean())
-            base = instructions(script, "none", motor, str(steps), str(ctrl))
-            bare = instructions(script, "bare", motor, str(steps), str(ctrl)) - base
-            trial = instructions(script, "trial", motor, str(steps), str(ctrl)) - base
+            drive = r["force_ram"] * i
+            seq = Path(tmp) / f"drive-{motor}.npy"
+            np.save(seq, drive)
+            steps, ctrl = r.summary["steps"], float(drive.mean())
+            common = (motor, str(steps), str(ctrl), str(seq))
+            base = instructions(script, "none", *common)
+            bare = instructions(script, "bare", *common) - base
+            replay = instructions(script, "replay", *common) - base
+            trial = instructions(script, "trial", *common) - base
             print(f"{motor:7s} steps {steps}: (a) bare mj_step "
-                  f"{bare / steps / 1e3:7.1f} k instr/step, (b) coupled trial "
+                  f"{bare / steps / 1e3:7.1f} k instr/step, (a') replayed "
+                  f"{replay / steps / 1e3:7.1f} k instr/step, (b) coupled trial "
                   f"{trial / steps / 1e3:7.1f} k instr/step, "
-                  f"b/a = {trial / bare:.3f} (target ≤ 1.5)", flush=True)
+                  f"b/a = {trial / bare:.3f} (target ≤ 1.5), b/a' = {trial / replay:.3f}",
+                  flush=True)
 
 
 if __name__ == "__main__":

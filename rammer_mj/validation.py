@@ -1,14 +1,18 @@
 """The MuJoCo trial against the independent reference: the cases and the error measures.
 
-Ram mode (``CASES``, issues 2 and 3), over the whole ram: max |Δv_shell| ≤ 1 %
-and max |Δv_rammer| ≤ 2 % of the peak shell velocity, max |Δp| ≤ 2 % of the
-peak pressure, t_ram within 2 ms, v_shell_end within 1 %.
+Ram mode (``CASES``, issues 2 and 3), over the whole ram: max |Δv_shell| and
+max |Δv_rammer| as a share of the peak shell velocity, max |Δp| of the peak
+pressure, |Δt_ram|, |Δv_shell_end| relative.  General bounds (``BOUNDS``) 1 %,
+2 %, 2 %, 2 ms, 1 %; each case with published figures is held to about twice
+them (``case_bounds``, issue 14 §2), t_ram to 10 µs at most.
 
 Cycle mode (``CYCLE_CASES``, issue 8: both motors, 0–75°, flick and pressure
 switch, one that falls back, one with a soft linkage, one rough tray), over
 the whole cycle on the common time grid: max |Δv_shell| and max |Δv_rammer|
 ≤ 1 % of that velocity's peak |v| in the reference, max |Δp| ≤ 2 % of the
-peak pressure, s_max within 2 %, the same outcome, cycle time within 5 ms.
+peak pressure, s_max within 2 %, the same outcome, cycle time within 5 ms
+(``CYCLE_BOUNDS``); each case with published figures at about twice them
+(``cycle_case_bounds``).
 The pointwise measures leave out the samples from one step before to
 ``IMPACT_WINDOW`` after each inelastic impact of the reference (the rammer on
 a stop, the shell on its retainer): there the reference's velocity jumps, and
@@ -28,10 +32,57 @@ import numpy as np
 
 from .results import TrialResult
 
-__all__ = ["BOUNDS", "CASES", "CYCLE_BOUNDS", "CYCLE_CASES", "IMPACT_WINDOW", "cycle_errors",
-           "engine_errors", "reference_impacts", "within_bounds", "within_cycle_bounds"]
+__all__ = ["ACCURACY_MARGIN", "BOUNDS", "CASES", "CYCLE_BOUNDS", "CYCLE_CASES", "IMPACT_WINDOW",
+           "PUBLISHED", "PUBLISHED_CYCLE", "T_RAM_MAX", "case_bounds", "cycle_case_bounds",
+           "cycle_errors", "engine_errors", "reference_impacts", "within_bounds",
+           "within_cycle_bounds"]
 
 BOUNDS = {"v_shell": 0.01, "v_rammer": 0.02, "p": 0.02, "t_ram": 2e-3, "v_end": 0.01}
+
+# Each case is held to about twice the figure the README publishes for it ("Accuracy and
+# speed", as bench/accuracy_table.py prints it), so a regression of a few times is caught;
+# a figure printed as 0 counts as one unit of its last digit.  t_ram (the in-step Hermite
+# interpolation of the crossing) is held to T_RAM_MAX at most.  A case without a row below
+# (a new one) is held to the general BOUNDS until its row is added: run
+# bench/accuracy_table.py, paste its row here and into the README table.
+ACCURACY_MARGIN = 2.0
+T_RAM_MAX = 10e-6  # s
+_RAM_COLUMNS = (("v_shell", 1e-2), ("v_rammer", 1e-2), ("p", 1e-2), ("t_ram", 1e-3),
+                ("v_end", 1e-2))                    # the README's units: %, %, %, ms, %
+_RAM_LAST_DIGIT = {"v_shell": 1e-5, "v_rammer": 1e-5, "p": 1e-5, "t_ram": 1e-7, "v_end": 1e-6}
+# Δv_shell %, Δv_rammer %, Δp %, Δt_ram ms, Δv_end %   (README, measured 2026-12-20)
+PUBLISHED: dict[str, tuple[float, ...]] = {
+    "linear-default": (0.000, 0.002, 0.001, 0.0000, 0.0001),
+    "linear-60deg": (0.015, 0.014, 0.001, 0.0000, 0.0000),
+    "linear-soft-rough": (0.000, 0.001, 0.001, 0.0002, 0.0000),
+    "linear-damped-no-weight-30deg": (0.035, 0.144, 0.025, 0.0010, 0.0001),
+    "linear-stiff-70deg": (0.018, 0.017, 0.003, 0.0000, 0.0000),
+    "linear-damped-2000": (0.311, 0.923, 0.167, 0.0010, 0.0006),
+    "linear-very-stiff": (0.227, 0.635, 0.081, 0.0061, 0.0739),
+    "linear-losses": (0.000, 0.002, 0.001, 0.0000, 0.0000),
+    "linear-no-clearance-no-friction": (0.000, 0.001, 0.001, 0.0002, 0.0000),
+    "linear-minus-5deg-long-ram": (0.000, 0.002, 0.001, 0.0005, 0.0001),
+    "linear-surging-source-30deg": (0.020, 0.028, 0.012, 0.0013, 0.0022),
+    "rotary-default": (0.001, 0.002, 0.001, 0.0000, 0.0005),
+    "rotary-instant-distributor": (0.000, 0.001, 0.000, 0.0001, 0.0000),
+    "rotary-60deg": (0.021, 0.020, 0.001, 0.0003, 0.0002),
+    "rotary-soft": (0.000, 0.001, 0.001, 0.0000, 0.0001),
+    "rotary-damped-no-weight-30deg": (0.008, 0.018, 0.002, 0.0028, 0.0000),
+}
+
+
+def _bounds(row, columns, last_digit, general) -> dict[str, float]:
+    return {key: min(general[key], ACCURACY_MARGIN * max(value * unit, last_digit[key]))
+            for (key, unit), value in zip(columns, row, strict=True)}
+
+
+def case_bounds(name: str) -> dict[str, float]:
+    """The bounds of ram case ``name``: ACCURACY_MARGIN × its published figures (see above)."""
+    if name not in PUBLISHED:
+        return dict(BOUNDS)
+    out = _bounds(PUBLISHED[name], _RAM_COLUMNS, _RAM_LAST_DIGIT, BOUNDS)
+    out["t_ram"] = min(out["t_ram"], T_RAM_MAX)
+    return out
 
 _RAM = {"control.mode": "ram"}
 
@@ -93,6 +144,32 @@ CYCLE_CASES: dict[str, dict[str, Any]] = {
 
 CYCLE_BOUNDS = {"v_shell": 0.01, "v_rammer": 0.01, "p": 0.02, "s_max": 0.02, "outcome": 0.0,
                 "cycle_time": 5e-3}
+_CYCLE_COLUMNS = (("v_shell", 1e-2), ("v_rammer", 1e-2), ("p", 1e-2), ("s_max", 1e-2),
+                  ("cycle_time", 1e-3))              # %, %, %, %, ms
+_CYCLE_LAST_DIGIT = {"v_shell": 1e-5, "v_rammer": 1e-5, "p": 1e-5, "s_max": 1e-5,
+                     "cycle_time": 1e-5}
+# Δv_shell %, Δv_rammer %, Δp %, Δs_max %, Δcycle ms   (README, measured 2026-12-20)
+PUBLISHED_CYCLE: dict[str, tuple[float, ...]] = {
+    "linear-cycle-default": (0.179, 0.153, 0.154, 0.011, 0.08),
+    "rotary-cycle-default": (0.297, 0.006, 0.004, 0.008, 0.06),
+    "linear-cycle-70deg": (0.336, 0.176, 0.139, 0.006, 0.14),
+    "rotary-cycle-45deg": (0.388, 0.026, 0.032, 0.007, 0.08),
+    "linear-flick-30deg": (0.612, 0.515, 0.540, 0.141, 0.64),
+    "rotary-flick": (0.222, 0.629, 0.392, 0.011, 0.35),
+    "linear-falls-back-75deg": (0.295, 0.485, 0.193, 0.007, 0.18),
+    "linear-soft-linkage-30deg": (0.224, 0.246, 0.077, 0.007, 0.04),
+    "rotary-rough-tray-60deg": (0.304, 0.183, 0.219, 0.008, 0.16),
+    "linear-timeout": (0.179, 0.168, 0.138, 0.013, 0.16),
+}
+
+
+def cycle_case_bounds(name: str) -> dict[str, float]:
+    """The bounds of cycle case ``name``: ACCURACY_MARGIN × its published figures, the
+    outcome exact; CYCLE_BOUNDS for a case without a row."""
+    if name not in PUBLISHED_CYCLE:
+        return dict(CYCLE_BOUNDS)
+    return {**_bounds(PUBLISHED_CYCLE[name], _CYCLE_COLUMNS, _CYCLE_LAST_DIGIT, CYCLE_BOUNDS),
+            "outcome": 0.0}
 
 IMPACT_WINDOW = 5e-3  # s after an impact of the reference left out of the pointwise measures
 
@@ -117,8 +194,10 @@ def engine_errors(a: TrialResult, b: TrialResult) -> dict[str, float]:
     return out
 
 
-def within_bounds(errors: dict[str, float]) -> bool:
-    return all(errors[k] <= BOUNDS[k] for k in errors)
+def within_bounds(errors: dict[str, float], name: str | None = None) -> bool:
+    """Every measure within the bounds of case ``name`` (None: the general BOUNDS)."""
+    bounds = BOUNDS if name is None else case_bounds(name)
+    return all(errors[k] <= bounds[k] for k in errors)
 
 
 def reference_impacts(b: TrialResult) -> list[float]:
@@ -172,6 +251,8 @@ def cycle_errors(a: TrialResult, b: TrialResult) -> dict[str, float]:
     return out
 
 
-def within_cycle_bounds(errors: dict[str, float]) -> bool:
-    """True when every measure is within CYCLE_BOUNDS."""
-    return all(errors[k] <= CYCLE_BOUNDS[k] for k in errors)
+def within_cycle_bounds(errors: dict[str, float], name: str | None = None) -> bool:
+    """True when every measure is within the bounds of cycle case ``name`` (None:
+    CYCLE_BOUNDS)."""
+    bounds = CYCLE_BOUNDS if name is None else cycle_case_bounds(name)
+    return all(errors[k] <= bounds[k] for k in errors)

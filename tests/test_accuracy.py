@@ -1,20 +1,36 @@
 """The MuJoCo trial against the independent reference (Radau with exact mode switches).
 
-Bounds (issues 2 and 3), over the whole ram: max |Δv_shell| ≤ 1 % and max
-|Δv_rammer| ≤ 2 % of the peak shell velocity, max |Δp| ≤ 2 % of the peak
-pressure, t_ram within 2 ms, v_shell_end within 1 %.
+Bounds (issue 14 §2): each case at about twice the figures the README publishes for it
+(``rammer_mj.validation.case_bounds``: max |Δv_shell|, |Δv_rammer| as a share of the peak
+shell velocity, max |Δp| of the peak pressure, |Δt_ram| (at most 10 µs), |Δv_shell_end|),
+so a regression of a few times fails here; the README table and ``PUBLISHED`` are one
+set of figures (checked below).
 
 These compare the paper's ram (``control.mode = "ram"``, MODEL.md §1), which
 the accuracy tables of issues 2 and 3 are about.
 """
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from rammer_mj import load_config, run_trial
-from rammer_mj.validation import BOUNDS, CASES, engine_errors
+from rammer_mj.validation import (
+    ACCURACY_MARGIN,
+    BOUNDS,
+    CASES,
+    CYCLE_CASES,
+    PUBLISHED,
+    PUBLISHED_CYCLE,
+    T_RAM_MAX,
+    case_bounds,
+    cycle_case_bounds,
+    engine_errors,
+)
 
 RAM = {"control.mode": "ram"}
+ROOT = Path(__file__).resolve().parent.parent
 
 
 class _Pairs(dict):
@@ -39,8 +55,8 @@ def test_mujoco_matches_the_reference(pairs, name):
     assert a.summary["verdict"] == b.summary["verdict"]
     e = engine_errors(a, b)
     assert set(e) == set(BOUNDS)
-    for key, bound in BOUNDS.items():
-        assert e[key] <= bound, (key, e)
+    for key, bound in case_bounds(name).items():
+        assert e[key] <= bound, (key, e[key], bound)
     assert a.summary["t_engage"] == pytest.approx(b.summary["t_engage"], abs=2e-4)
 
 
@@ -97,3 +113,47 @@ def test_both_engines_agree_why_a_ram_fails(name):
     assert a.summary["reason"] == b.summary["reason"] == reason
     assert a.summary["verdict"] == "not rammed"
     assert a.summary["t_end"] == pytest.approx(b.summary["t_end"], abs=5e-3)
+
+
+def _readme_rows(header: str) -> dict[str, list[str]]:
+    """The README table whose header starts with ``header``: case → its cells."""
+    lines = (ROOT / "README.md").read_text(encoding="utf-8").splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith(header))
+    rows = {}
+    for line in lines[start + 2:]:
+        if not line.startswith("|"):
+            break
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        rows[cells[0]] = cells[1:]
+    return rows
+
+
+def _number(cell: str) -> float:
+    return float(cell.replace("%", "").replace("ms", "").strip())
+
+
+def test_the_bounds_are_the_readme_figures_with_the_stated_margin():
+    """The README's accuracy tables and validation.PUBLISHED(_CYCLE) are the same figures,
+    every case has a row, and each bound is ACCURACY_MARGIN × its figure (or the floor)."""
+    ram = _readme_rows("| case | Δv_shell | Δv_rammer | Δp | Δt_ram | Δv_end |")
+    assert set(PUBLISHED) == set(CASES) == set(ram)
+    for name, row in PUBLISHED.items():
+        assert [_number(c) for c in ram[name][:5]] == list(row), name
+        b = case_bounds(name)
+        assert b["v_shell"] == pytest.approx(ACCURACY_MARGIN * max(row[0], 0.001) / 100)
+        assert b["t_ram"] <= T_RAM_MAX
+    cyc = _readme_rows("| case | Δv_shell | Δv_rammer | Δp | Δs_max | Δcycle |")
+    assert set(PUBLISHED_CYCLE) == set(CYCLE_CASES) == set(cyc)
+    for name, row in PUBLISHED_CYCLE.items():
+        assert [_number(c) for c in cyc[name][:5]] == list(row), name
+        assert cycle_case_bounds(name)["outcome"] == 0.0
+    # a case without published figures (being added) is held to the general bounds
+    assert case_bounds("a-new-case") == BOUNDS
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_time_to_ram_is_interpolated_inside_the_step(pairs, name):
+    """t_ram within 10 µs of the reference's exact event, a tenth of the 0.1 ms step: the
+    step's end (n·Δt) would be off by up to a whole step, half of one on average."""
+    a, b = pairs[name]
+    assert abs(a.summary["t_ram"] - b.summary["t_ram"]) <= T_RAM_MAX

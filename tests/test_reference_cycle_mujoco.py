@@ -17,7 +17,7 @@ from __future__ import annotations
 import pytest
 
 from rammer_mj import load_config, run_trial
-from rammer_mj.validation import CYCLE_BOUNDS, CYCLE_CASES, cycle_errors
+from rammer_mj.validation import CYCLE_BOUNDS, CYCLE_CASES, cycle_case_bounds, cycle_errors
 
 _CHECKED: dict[str, str] = {}
 NO_CYCLE = ("the MuJoCo engine has no cycle yet: run_trial of a cycle configuration "
@@ -62,7 +62,8 @@ def test_mujoco_cycle_matches_the_reference(pairs, name):
     assert sa["reverse_cause"] == sb["reverse_cause"]
     e = cycle_errors(a, b)
     assert set(e) == set(CYCLE_BOUNDS)
-    over = {k: v for k, v in e.items() if not v <= CYCLE_BOUNDS[k]}
+    bounds = cycle_case_bounds(name)     # about twice the README's figures (issue 14 §2)
+    over = {k: v for k, v in e.items() if not v <= bounds[k]}
     assert not over, (over, e)
 
 

@@ -247,3 +247,13 @@ def test_seated_or_fell_back_either_side_of_the_holding_condition():
     assert held["retention_margin"] > 1 and held["outcome"] == "seated"
     assert lost["retention_margin"] < 1 and lost["outcome"] == "fell back"
     assert "fell back out of the cone" in lost["outcome_detail"]
+
+
+def test_the_band_in_words_is_table1():
+    """What the verdict line and ram.png say: the paper's limits, ranges where the sources
+    differ."""
+    from rammer_mj.table1 import band
+
+    assert band("projectile").text() == "0.3–3 m/s"
+    assert band("charge").text() == "min 0.3, max 1–1.4 m/s"
+    assert band("unitary").text() == "min 0.6–1, max 4–6.5 m/s"

@@ -24,6 +24,12 @@ folder), bytecode caching off, so neither the worktree nor another mutant sees i
 mutant is *killed* when its tests fail or time out (3× the clean run + 20 s), *survived*
 when they pass.  The clean run must pass first, else nothing is reported.
 
+Before / after: each group's tests that predate issue 14 run first (``test_accuracy_old``
+is the accuracy test at its old general bounds, written into the copy), then the tests
+issue 14 added or tightened; pytest stops at the first failure, so a mutant whose first
+failing test is a pre-existing one was caught before too.  A timeout counts as caught
+by both.
+
 Sampling (``--sample N``, a fixed ``--seed``): N mutants drawn uniformly from a group's
 mutants; the score is reported with its 95 % Wilson interval, which is what a sample
 can claim about the whole group.  Results go to ``--out`` (JSON lines, one a mutant,
@@ -48,40 +54,50 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 
-# group → (modules, the fast tests that guard them: a few seconds to a minute a mutant)
-_ACC = "tests/test_accuracy.py::test_mujoco_matches_the_reference"
+# group → (modules, pre-existing tests, tests added by issue 14), each a few seconds to a
+# minute a mutant.  The pre-existing ones run first: with -x the first failing test says
+# whether the suite before issue 14 caught the mutant too (see "before / after" below).
+_ACC = "tests/test_accuracy_old.py::test_mujoco_matches_the_reference"
+_NEW_ACC = "tests/test_accuracy.py::test_mujoco_matches_the_reference"
+_T_RAM = "tests/test_accuracy.py::test_time_to_ram_is_interpolated_inside_the_step"
 _CYC = "tests/test_cycle.py::"
-GROUPS: dict[str, tuple[list[str], list[str]]] = {
+_SUM = "tests/test_reference_summary.py::test_summaries_agree_key_by_key"
+_EDGE = "tests/test_verdict_edges.py::"
+GROUPS: dict[str, tuple[list[str], list[str], list[str]]] = {
     "hydraulics": (sorted(str(p.relative_to(ROOT)) for p in (ROOT / "hydraulics").glob("*.py")
                           if p.name != "__init__.py"),
                    ["tests/test_hydraulics.py", "tests/test_hydraulics_cycle.py",
                     "tests/test_supply.py", f"{_ACC}[linear-default]", f"{_ACC}[rotary-default]",
-                    f"{_ACC}[linear-losses]", f"{_ACC}[linear-surging-source-30deg]"]),
+                    f"{_ACC}[linear-losses]"],
+                   [f"{_NEW_ACC}[linear-default]", f"{_NEW_ACC}[rotary-default]",
+                    f"{_NEW_ACC}[linear-losses]"]),
     "results": (["rammer_mj/results.py", "rammer_mj/outcome.py"],
-                ["tests/test_verdict_edges.py", "tests/test_output.py",
+                ["tests/test_output.py", f"{_SUM}[linear-default]", f"{_SUM}[rotary-default]",
                  f"{_CYC}test_ram_mode_has_no_band_no_reversal_and_none_for_the_cycle_keys",
-                 f"{_CYC}test_gap_at_the_end_position_when_the_shell_coasts_ahead",
                  f"{_CYC}test_peak_above_table1_is_reported_even_when_the_end_velocity_is_inside",
                  f"{_CYC}test_duration_exceeded_says_where_and_what_to_raise",
-                 f"{_CYC}test_seated_iff_the_band_holds_and_the_outcome_flips_at_the_threshold"]),
+                 f"{_CYC}test_a_cycle_up_to_the_end_position_is_the_ram_bit_for_bit"],
+                ["tests/test_verdict_edges.py"]),
     "table1": (["rammer_mj/table1.py"],
-               ["tests/test_verdict_edges.py", "tests/test_config_keys.py",
-                f"{_CYC}test_peak_above_table1_is_reported_even_when_the_end_velocity_is_inside"]),
+               ["tests/test_config_keys.py",
+                f"{_CYC}test_peak_above_table1_is_reported_even_when_the_end_velocity_is_inside"],
+               ["tests/test_verdict_edges.py"]),
     "seating": (["rammer_mj/seating.py"],
                 [f"{_CYC}test_a_free_shell_stops_at_the_energy_balance_depth",
-                 f"{_CYC}test_seated_iff_the_band_holds_and_the_outcome_flips_at_the_threshold",
-                 f"{_CYC}test_the_default_calibration_at_75_degrees",
-                 "tests/test_verdict_edges.py"]),
+                 f"{_CYC}test_the_default_calibration_at_75_degrees"],
+                [f"{_EDGE}test_seated_or_fell_back_either_side_of_the_holding_condition"]),
     "simulation": (["rammer_mj/simulation.py"],
                    [f"{_ACC}[linear-default]", f"{_ACC}[rotary-default]",
                     f"{_ACC}[linear-damped-2000]", f"{_ACC}[linear-surging-source-30deg]",
-                    f"{_ACC}[rotary-60deg]", "tests/test_accuracy_t_ram.py",
-                    "tests/test_linkage_release.py", "tests/test_model.py", "tests/test_paper.py",
-                    f"{_CYC}test_position_switch_reverses_at_the_flick_position",
-                    f"{_CYC}test_timeout_reverses_when_the_pressure_never_holds",
-                    "tests/test_verdict_edges.py"]),
+                    "tests/test_model.py",
+                    f"{_CYC}test_position_switch_reverses_at_the_flick_position"],
+                   [f"{_NEW_ACC}[linear-default]", f"{_NEW_ACC}[rotary-default]",
+                    f"{_NEW_ACC}[linear-damped-2000]", f"{_T_RAM}[linear-very-stiff]",
+                    "tests/test_linkage_release.py",
+                    f"{_EDGE}test_duration_warning_either_side_of_the_time_to_ram"]),
     "config": (["rammer_mj/config.py"],
-               ["tests/test_config_keys.py", "tests/test_cli_hints.py", "tests/test_cli.py"]),
+               ["tests/test_config_keys.py", "tests/test_cli_hints.py", "tests/test_cli.py"],
+               []),
 }
 
 _SWAP_BIN = {ast.Add: ast.Sub, ast.Sub: ast.Add, ast.Mult: ast.Div, ast.Div: ast.Mult,
@@ -204,22 +220,30 @@ def _copy_project(dest: Path) -> None:
             shutil.copytree(ROOT / name, dest / name, ignore=ignore)
     for name in ("pyproject.toml", "README.md"):
         shutil.copy2(ROOT / name, dest / name)
+    # the accuracy tests at the general bounds, as they were before issue 14's per-case ones
+    acc = dest / "tests" / "test_accuracy.py"
+    if acc.exists():
+        text = acc.read_text(encoding="utf-8")
+        (dest / "tests" / "test_accuracy_old.py").write_text(
+            text.replace("case_bounds(name).items()", "BOUNDS.items()"), encoding="utf-8")
 
 
-def _run_tests(work: Path, tests: list[str], timeout: float) -> tuple[str, float]:
+def _run_tests(work: Path, tests: list[str], timeout: float) -> tuple[str, float, str]:
     env = dict(os.environ, PYTHONPATH=str(work), PYTHONDONTWRITEBYTECODE="1",
                MPLBACKEND="Agg")
     env.pop("PYTHONPYCACHEPREFIX", None)
-    cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider",
-           "-p", "no:randomly", *tests]
+    cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-rfE", "--tb=no", "-p",
+           "no:cacheprovider", *tests]
     t0 = time.monotonic()
     try:
-        proc = subprocess.run(cmd, cwd=work, env=env, stdout=subprocess.DEVNULL,
-                              stderr=subprocess.DEVNULL, timeout=timeout)
+        proc = subprocess.run(cmd, cwd=work, env=env, capture_output=True, text=True,
+                              timeout=timeout)
     except subprocess.TimeoutExpired:
-        return "timeout", time.monotonic() - t0
+        return "timeout", time.monotonic() - t0, ""
     status = {0: "survived", 5: "no tests"}.get(proc.returncode, "killed")
-    return status, time.monotonic() - t0
+    failed = next((line.split()[1] for line in proc.stdout.splitlines()
+                   if line.startswith(("FAILED ", "ERROR "))), "")
+    return status, time.monotonic() - t0, failed
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -269,11 +293,11 @@ def main(argv: list[str] | None = None) -> int:
     clean: dict[str, float] = {}
     results: dict[str, list[str]] = {}
     for g, m in todo:
-        tests = args.tests or GROUPS[g][1]
+        tests = args.tests or [*GROUPS[g][1], *GROUPS[g][2]]
         # a test file added after the copy was made (a later run's new tests) is left out
         tests = [t for t in tests if ".py" not in t or (work / t.split("::")[0]).exists()]
         if g not in clean:
-            status, secs = _run_tests(work, tests, timeout=3600)
+            status, secs, _ = _run_tests(work, tests, timeout=3600)
             if status != "survived":
                 print(f"{g}: the clean tests do not pass ({status}); nothing to measure",
                       file=sys.stderr)
@@ -284,21 +308,31 @@ def main(argv: list[str] | None = None) -> int:
         original = (ROOT / m["module"]).read_text(encoding="utf-8")
         path.write_text(apply(original, m), encoding="utf-8")
         try:
-            status, secs = _run_tests(work, tests, timeout=3 * clean[g] + 20)
+            status, secs, failed = _run_tests(work, tests, timeout=3 * clean[g] + 20)
         finally:
             path.write_text(original, encoding="utf-8")
-        results.setdefault(g, []).append(status)
-        rec = {"group": g, "status": status, "seconds": round(secs, 1), "mutant": m}
+        before = status == "timeout" or (status == "killed" and _pre_existing(g, failed))
+        results.setdefault(g, []).append((status, before))
+        rec = {"group": g, "status": status, "killed_before": before, "failed": failed,
+               "seconds": round(secs, 1), "mutant": m}
         with out.open("a", encoding="utf-8") as f:
             f.write(json.dumps(rec) + "\n")
         print(f"{status:9s} {m['module']}:{m['line']}  {m['change']}  ({secs:.0f} s)",
               flush=True)
-    print("\ngroup        killed / run   score   95 % Wilson")
+    print("\ngroup        before (pre-existing tests)       after (with issue 14's tests)")
     for g, st in results.items():
-        k = sum(s in ("killed", "timeout") for s in st)
-        lo, hi = wilson(k, len(st))
-        print(f"{g:11s} {k:6d} / {len(st):<4d}  {k / len(st):6.1%}   {lo:.1%}–{hi:.1%}")
+        n = len(st)
+        cells = []
+        for k in (sum(b for _, b in st), sum(s in ("killed", "timeout") for s, _ in st)):
+            lo, hi = wilson(k, n)
+            cells.append(f"{k:3d}/{n:<3d} {k / n:6.1%} ({lo:.0%}–{hi:.0%})")
+        print(f"{g:11s}  {cells[0]:30s}  {cells[1]}")
     return 0
+
+
+def _pre_existing(group: str, failed: str) -> bool:
+    """Whether the test that killed a mutant was in the suite before issue 14."""
+    return any(failed.startswith(t.split("[")[0]) for t in GROUPS[group][1])
 
 
 if __name__ == "__main__":
