@@ -60,13 +60,18 @@ ABS = {
 RESOLVED_COMPRESSION = 1e-4  # m: engaged_at_end is compared where |c(t_ram)| exceeds this
 
 
+class _Pairs(dict):
+    """(MuJoCo, reference) per case, run when first asked for (``-k`` one case runs one)."""
+
+    def __missing__(self, name):
+        cfg = load_config(overrides=CASES[name])
+        self[name] = pair = (run_trial(cfg), run_trial(cfg, engine="reference"))
+        return pair
+
+
 @pytest.fixture(scope="module")
 def pairs():
-    out = {}
-    for name, over in CASES.items():
-        cfg = load_config(overrides=over)
-        out[name] = (run_trial(cfg), run_trial(cfg, engine="reference"))
-    return out
+    return _Pairs()
 
 
 def warning_kinds(warnings: list[str]) -> list[str]:
@@ -84,7 +89,8 @@ def warning_kinds(warnings: list[str]) -> list[str]:
 
 
 def test_the_reference_reports_every_key_of_the_contract(pairs):
-    for _, b in pairs.values():
+    for name in CASES:
+        _, b = pairs[name]
         assert set(EXISTING + NEW) <= set(b.summary)
         assert b.summary["engine"] == "reference"
         for key in CYCLE_ONLY:  # ram mode: no band, no reversal
