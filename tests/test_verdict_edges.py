@@ -257,3 +257,15 @@ def test_the_band_in_words_is_table1():
     assert band("projectile").text() == "0.3–3 m/s"
     assert band("charge").text() == "min 0.3, max 1–1.4 m/s"
     assert band("unitary").text() == "min 0.6–1, max 4–6.5 m/s"
+
+
+def test_not_rammed_says_the_rammer_reached_its_front_stop():
+    """A linkage too soft to push the shell up a rough 60° tray: the rammer runs onto its
+    front stop and the shell stops short; the outcome says both (MODEL.md §7d)."""
+    r = cycle(mechanics__linkage_stiffness=300.0, mechanics__elevation_deg=60.0,
+              mechanics__tray_friction=0.5)
+    s = r.summary
+    assert s["outcome"] == "not rammed" and s["verdict"] == "not rammed"
+    assert float(r["x_rammer"].max()) >= r.config["linear.stroke"] - 1e-4
+    assert "short of the end position; the rammer reached its front stop" in s["outcome_detail"]
+    assert "front stop" in kinds(s)
