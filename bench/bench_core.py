@@ -69,10 +69,18 @@ def bench(motor: str, mode: str, repeat: int) -> None:
         for _ in range(steps):
             step(model, data)
 
+    band = any(f != f0 for f in fl) or any(bias)
+
     def replay():
         mujoco.mj_resetData(model, data)
+        model.dof_frictionloss[shell] = f0
         step, ctrl, friction, applied = mujoco.mj_step, data.ctrl, model.dof_frictionloss, \
             data.qfrc_applied
+        if not band:     # a ram: the drive alone (writing constant band settings would only
+            for u in drive:          # add Python work that the trial does not do)
+                ctrl[0] = u
+                step(model, data)
+            return
         for u, f, b in zip(drive, fl, bias, strict=True):
             ctrl[0] = u
             friction[shell] = f
