@@ -24,7 +24,7 @@ _MOTOR = {"linear": "linear motor (regenerative cylinder)",
           "rotary": "rotary motor (pinion and rack)"}
 # ram.png's colours, for a single elevation
 _SIGNAL = {"v_shell": "tab:green", "v_rammer": "tab:blue", "p1": "tab:red", "p2": "tab:purple",
-           "force_ram": "#17becf", "force_band": "#8c564b"}
+           "p_s": "#7f7f7f", "force_ram": "#17becf", "force_band": "#8c564b"}
 
 
 def _elevation(r: TrialResult) -> float:
@@ -89,6 +89,8 @@ def compare_figure(columns: Sequence[Sequence[TrialResult]],
             ax_v.plot(t, r["v_rammer"], "--", color=colour(j, "v_rammer"), lw=1.0)
             ax_p.plot(t, r["p1"] / 1e6, "-", color=colour(j, "p1"), lw=1.2)
             ax_p.plot(t, r["p2"] / 1e6, "--", color=colour(j, "p2"), lw=1.0)
+            if "p_s" in r.series:   # MODEL.md §8: the pump's supply node, what feeds p1
+                ax_p.plot(t, r["p_s"] / 1e6, ":", color=colour(j, "p_s"), lw=1.0)
             ax_f.plot(t, r["force_ram"] / 1e3, "-", color=colour(j, "force_ram"), lw=1.2)
             ax_f.plot(t, r["force_band"] / 1e3, "--", color=colour(j, "force_band"), lw=1.0)
             if s["rammed"]:
@@ -113,6 +115,7 @@ def compare_figure(columns: Sequence[Sequence[TrialResult]],
                                           for results in columns for r in results)))
 
     handles = []
+    pumped = any("p_s" in r.series for results in columns for r in results)
     if many:
         handles += [Line2D([], [], color=colour(j, ""), lw=2.5, label=f"{j:g}°")
                     for j in elevations]
@@ -121,12 +124,16 @@ def compare_figure(columns: Sequence[Sequence[TrialResult]],
                            label="shell $v_s$, $p_1$ input,\ndrive force (held thrust)"),
                     Line2D([], [], color=grey, ls="--", lw=1.0,
                            label="rammer $v_r$, $p_2$ output,\nband force in the cone")]
+        if pumped:
+            handles.append(Line2D([], [], color=grey, ls=":", lw=1.0, label="$p_s$ supply (pump)"))
     else:
         handles += [Line2D([], [], color=_SIGNAL["v_shell"], lw=1.5, label="shell $v_s$"),
                     Line2D([], [], color=_SIGNAL["v_rammer"], ls="--", lw=1.0,
                            label="rammer $v_r$"),
                     Line2D([], [], color=_SIGNAL["p1"], lw=1.2, label="$p_1$ input"),
                     Line2D([], [], color=_SIGNAL["p2"], ls="--", lw=1.0, label="$p_2$ output"),
+                    *([Line2D([], [], color=_SIGNAL["p_s"], ls=":", lw=1.0,
+                              label="$p_s$ supply (pump)")] if pumped else []),
                     Line2D([], [], color=_SIGNAL["force_ram"], lw=1.2,
                            label="drive force F_RAM\n(its level against the\nshell: held thrust)"),
                     Line2D([], [], color=_SIGNAL["force_band"], ls="--", lw=1.0,

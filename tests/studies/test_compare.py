@@ -6,6 +6,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from rammer_mj import load_config, run_trial
@@ -217,3 +218,19 @@ def test_bad_elevation_list(tmp_path):
                        timeout=60, cwd=ROOT)
     assert p.returncode == 2 and "mechanics.elevation_deg" in p.stderr
     assert not (tmp_path / "o").exists()
+
+
+def test_compare_png_draws_the_supply_pressure_when_the_pump_is_in_use():
+    """MODEL.md §8 / issue 13: every output that shows pressures shows p_s with the pump."""
+    cfg = load_config(overrides={"solver.duration": 0.3, "control.mode": "ram"})
+    for kind, n_dotted in (("pressure", 0), ("pump", 1)):
+        c = cfg.replace({"source.kind": kind})
+        r = run_trial(c)
+        fig = compare_figure([[r]])
+        ax_p = fig.axes[1]
+        dotted = [ln for ln in ax_p.get_lines() if ln.get_linestyle() == ":"]
+        assert len(dotted) == n_dotted
+        if n_dotted:
+            assert np.allclose(dotted[0].get_ydata(), r["p_s"] / 1e6)
+        labels = [t.get_text() for t in fig.legends[0].get_texts()]
+        assert any("p_s" in s for s in labels) == bool(n_dotted)
