@@ -92,6 +92,23 @@ _COLUMNS = {
     "v_shell_max": ("peak shell velocity", "m/s", 1.0),
     "t_end": ("end of the trial", "s", 1.0),
     "timestep": ("time step", "ms", 1e3),
+    # MODEL.md §7d, the cycle
+    "s_max": ("seating depth", "mm", 1e3),
+    "f_band_max": ("peak band force", "kN", 1e-3),
+    "f_retention": ("retention force", "kN", 1e-3),
+    "retention_margin": ("retention margin", "", 1.0),
+    "t_reverse": ("reversal at", "s", 1.0),
+    "f_held": ("held thrust", "kN", 1e-3),
+    "cycle_time": ("cycle time", "s", 1.0),
+    "oil_cycle": ("oil per cycle", "L", 1e3),
+    "p1_max_cycle": ("peak p1 over the cycle", "MPa", 1e-6),
+    "p2_max_cycle": ("peak p2 over the cycle", "MPa", 1e-6),
+    "f_link_max": ("peak linkage force", "kN", 1e-3),
+    "gap_at_end": ("gap at the end position", "mm", 1e3),
+    # MODEL.md §8, the pump supply
+    "p_s_min": ("lowest p_s", "MPa", 1e-6),
+    "p_s_mean_steady": ("steady p_s", "MPa", 1e-6),
+    "q_pump_mean": ("mean pump delivery", "L/s", 1e3),
 }
 
 

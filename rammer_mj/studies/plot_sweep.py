@@ -110,6 +110,7 @@ def _plot_grid(study: Study, rows: Sequence[Mapping[str, Any]]) -> bytes:
     fell_back: list[tuple[float, float]] = []
     style = "o" if categorical else "o-"     # no lines between categories
     ms = 7 if categorical else 4
+    pumped = any(r.get("p_s_mean_steady") is not None for r in rows)
     for g, grows in enumerate(groups.values()):
         grows = sorted(grows, key=xval)
         label = ", ".join(value_text(k, grows[0].get(k)) for k in group_keys) or "trials"
@@ -128,6 +129,9 @@ def _plot_grid(study: Study, rows: Sequence[Mapping[str, Any]]) -> bytes:
         ax_p.plot(xs, col("p1_mean_steady", False), style, color=colour, ms=ms, lw=1.4)
         ax_p.plot(xs, col("p2_mean_steady", False), "s--" if not categorical else "s",
                   color=colour, ms=ms - 1, lw=1.0, mfc="none")
+        if pumped:   # MODEL.md §8: the supply node that feeds p1
+            ax_p.plot(xs, col("p_s_mean_steady", False), "^:" if not categorical else "^",
+                      color=colour, ms=ms - 1, lw=1.0, mfc="none")
         for r, x in zip(grows, xs, strict=True):
             if r.get("error"):
                 failed_x.append(x)
@@ -150,9 +154,10 @@ def _plot_grid(study: Study, rows: Sequence[Mapping[str, Any]]) -> bytes:
     ax_t.set_ylabel("time to ram [s]")
     ax_t.set_ylim(bottom=0.0)
     ax_p.set_ylabel("steady pressure [MPa]")
-    p_top = max([r[c] / 1e6 for r in rows for c in ("p1_mean_steady", "p2_mean_steady")
+    p_top = max([r[c] / 1e6 for r in rows
+                 for c in ("p1_mean_steady", "p2_mean_steady", "p_s_mean_steady")
                  if r.get(c) is not None] or [1.0])
-    if not any(k == "source.pressure_mean" for k in keys):
+    if not pumped and not any(k == "source.pressure_mean" for k in keys):
         p_g = study.base["source.pressure_mean"] / 1e6
         p_top = max(p_top, p_g)
         ax_p.axhline(p_g, color="0.4", lw=0.9, ls=":")
@@ -161,7 +166,9 @@ def _plot_grid(study: Study, rows: Sequence[Mapping[str, Any]]) -> bytes:
     ax_p.set_ylim(0.0, p_top * 1.12)
     ax_p.plot([], [], "o-", color="0.3", ms=4, label="p1 (input)")
     ax_p.plot([], [], "s--", color="0.3", ms=3, mfc="none", lw=1.0, label="p2 (output)")
-    ax_p.legend(loc="upper right", fontsize=8, framealpha=0.9)
+    if pumped:
+        ax_p.plot([], [], "^:", color="0.3", ms=3, mfc="none", lw=1.0, label="p_s (pump supply)")
+    ax_p.legend(loc="best", fontsize=8, framealpha=0.9)
     ax_p.set_xlabel(axis_label(x_key))
     n_err = sum(1 for r in rows if r.get("error"))
     n_ram = sum(1 for r in rows if r.get("rammed"))
@@ -240,5 +247,5 @@ def _plot_monte_carlo(study: Study, rows: Sequence[Mapping[str, Any]]) -> bytes:
     ax_t.set_xlim(0.0, max(t_all or [1.0]) * 1.05)
     ax_p.set_xlim(left=0.0)
     ax_v.legend(loc="upper right", fontsize=8, framealpha=0.9)
-    ax_p.legend(loc="upper right", fontsize=8, framealpha=0.9)
+    ax_p.legend(loc="best", fontsize=8, framealpha=0.9)
     return fig

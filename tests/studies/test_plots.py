@@ -76,3 +76,21 @@ def test_every_study_title_says_which_run_it_is(grid_rows):
     assert "tray friction" not in identity(cfg, ["mechanics.tray_friction"])
     assert "supply 3.9" not in identity(cfg, ["source.pressure_mean"])
     assert "pulsation ± 0.2 MPa" in identity(cfg, ["source.pressure_mean"])
+
+
+def test_with_the_pump_the_pressure_panel_shows_the_steady_supply_pressure():
+    """MODEL.md §8 (issue 13 §4): p_s beside p1 and p2, in MPa; no eq. 15 source line."""
+    cfg = rammer_mj.load_config(overrides={**SHORT, "source.kind": "pump",
+                                           "solver.duration": 1.5})
+    g = {"mechanics.elevation_deg": [0.0, 60.0]}
+    rows = sweep(cfg, g, workers=1, progress=False)
+    fig = study_figure(Study(cfg, grid(g)), rows)
+    ax_p = fig.axes[2]
+    dotted = [ln for ln in ax_p.get_lines() if ln.get_linestyle() == ":" and
+              len(ln.get_xdata()) == 2]
+    assert len(dotted) == 1
+    want = [r["p_s_mean_steady"] / 1e6 for r in sorted(rows, key=lambda r: r["index"])]
+    assert list(dotted[0].get_ydata()) == pytest.approx(want)
+    assert 3.5 < min(want) and max(want) < 4.4           # the compensated pump near 3.9 MPa
+    assert not any("source pressure" in t.get_text() for t in ax_p.texts)
+    assert "p_s (pump supply)" in [t.get_text() for t in ax_p.get_legend().get_texts()]
