@@ -32,7 +32,7 @@ from rammer_mj.config import PARAMS
 from rammer_mj.guards import GuardError
 from rammer_mj.stability import resolve_timestep
 
-EXAMPLES = int(os.environ.get("RAMMER_MJ_HYPOTHESIS_EXAMPLES", "100"))
+EXAMPLES = int(os.environ.get("RAMMER_MJ_HYPOTHESIS_EXAMPLES", "200"))
 # CI repeats the same examples; a longer local search (the variable set) draws new ones
 DERANDOMIZE = "RAMMER_MJ_HYPOTHESIS_EXAMPLES" not in os.environ
 # A drawn configuration may resolve to a tiny step (linear.C01 = 1e-15: 56 ns, 0.9 M steps
