@@ -9,6 +9,7 @@ Public API::
     result.summary["v_shell_end"], result["v_shell"]
     # a result no device gives (unstable step, energy from nothing): rammer_mj.GuardError
     report = rammer_mj.inspect("inspection.toml", out="runs/insp")   # identify a gun, judge it
+    best = rammer_mj.optimize("OPT.toml", out="runs/opt")     # design keys for every case
 
 SI units throughout (m, kg, s, N, Pa, m³/s); elevation in degrees.
 """
@@ -17,6 +18,7 @@ from .config import PARAMS, Config, ConfigError, load_config
 from .guards import GuardError
 from .inspection import inspect
 from .model import MODEL_PATH, build_model, build_spec
+from .optimize import optimize  # the function; the package stays importable by name
 from .results import COLUMNS, TABLE1_SEPARATE_PROJECTILE, TrialResult, verdict
 from .simulation import REASONS, Simulation, run_trial
 from .stability import check_timestep, resolve_timestep, step_limits
@@ -40,6 +42,7 @@ __all__ = [
     "check_timestep",
     "inspect",
     "load_config",
+    "optimize",
     "resolve_timestep",
     "run_trial",
     "step_limits",

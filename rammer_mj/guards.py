@@ -158,8 +158,16 @@ class TrialGuard:
         self.pcr2 = circuit.p_cr ** 2
         self.p_T = circuit.tank_pressure
         src = circuit.source
-        self.balance = all(hasattr(src, a) for a in ("p_mean", "p_amp", "frequency"))
-        p_src = (src.p_mean + abs(src.p_amp)) if self.balance else cfg["source.pressure_mean"]
+        # MODEL.md §8: with the pump the circuits' p_G is the supply node's p_s, recorded
+        # as the record's fifth column (drive, p1, p2, Q_load, p_s, Q_p)
+        self.pump = getattr(circuit, "supply", None) is not None
+        self.width = 6 if self.pump else 4
+        self.balance = self.pump or all(hasattr(src, a) for a in ("p_mean", "p_amp", "frequency"))
+        if self.pump:   # the pump delivers nothing above its compensator's band
+            p_src = max(cfg["supply.compensator_pressure"] + cfg["supply.compensator_band"],
+                        cfg["supply.relief_pressure"])
+        else:
+            p_src = (src.p_mean + abs(src.p_amp)) if self.balance else cfg["source.pressure_mean"]
         ratio = 1.0 if rotary else max(1.0, circuit.S1 / circuit.S2)
         self.p_static = ratio * max(p_src, self.p_T, 0.0)
         self.C_min = (c1.C0, c2.C0)
@@ -190,7 +198,7 @@ class TrialGuard:
         if ctl is not None:
             self.t_reverse, self.t_neutral = ctl.t_reverse, ctl.t_neutral
         Q, V = np.asarray(rec_q, float), np.asarray(rec_v, float)
-        H = np.asarray(rec_h, float).reshape(-1, 4)
+        H = np.asarray(rec_h, float).reshape(-1, self.width)
         idx = np.arange(n0, n0 + len(Q))
         del rec_q[:], rec_v[:], rec_h[:]
         self._check_mujoco(data, idx[-1])
@@ -211,13 +219,16 @@ class TrialGuard:
         # the state after the last step closes the balance (its control is never applied)
         Q = np.asarray([q_end], float)
         V = np.asarray([v_end], float)
-        H = np.asarray([[0.0, p_end[0], p_end[1], 0.0]])
+        H = np.zeros((1, self.width))
+        H[0, 1:3] = p_end
+        if self.pump and self.carry is not None:   # p_s after the last step: as before it
+            H[0, 4] = self.carry[3][4]
         self._check_mujoco(data, n_end)
         self._check(np.array([n_end]), Q, V, H)
         self._check_balance(n_end * self.dt, final=True)
         if not self.kept:
             return (np.zeros(0, int), np.zeros((0, len(q_end))), np.zeros((0, len(v_end))),
-                    np.zeros((0, 4)))
+                    np.zeros((0, self.width)))
         return tuple(np.concatenate([k[j] for k in self.kept]) for j in range(4))
 
     # -- the checks -----------------------------------------------------------------------
@@ -377,8 +388,11 @@ class TrialGuard:
         if not self.balance:
             return
         # hydraulics: the five paths of hydraulics.valve.PATHS at each row's time
-        src = self.circuit.source
-        pG = src.p_mean + src.p_amp * np.sin(2.0 * math.pi * src.frequency * t)
+        if self.pump:
+            pG = H[:, 4]
+        else:
+            src = self.circuit.source
+            pG = src.p_mean + src.p_amp * np.sin(2.0 * math.pi * src.frequency * t)
         g = self._conductances(t)
         pT = self.p_T
 

@@ -75,6 +75,8 @@ class _Dense:
         Y = state_at(self.P, seg, tt, self.p_tol)
         cols = columns_at(self.P, seg, tt, Y)
         cols["compression"] = cols["x_rammer"] - cols["x_shell"] - self.P.dx
+        if "p_s" in cols:
+            cols["neg_p_s"] = -cols["p_s"]
         return cols
 
     def peak(self, col: str, lo: float = 0.0, hi: float = math.inf) -> float:
@@ -119,7 +121,10 @@ def summarise(run, segments, reason: str, steps: int) -> tuple[dict, list[str]]:
     t_end = run.t_end
     rammed = st.t_ram is not None
     cycle = not run.ram
-    t_stop = st.t_ram if rammed else t_end
+    # the ram's figures end at the end position; a cycle that never got there, at its
+    # reversal (what follows is the return stroke, not the ram)
+    t_stop = st.t_ram if rammed else (st.t_reverse if cycle and st.t_reverse is not None
+                                      else t_end)
     t_lo = (1.0 - STEADY_FRACTION) * t_stop
     D = _Dense(run, segments, (t_lo, t_stop))
     y_ram = st.y_ram
@@ -152,6 +157,10 @@ def summarise(run, segments, reason: str, steps: int) -> tuple[dict, list[str]]:
         "t_end": float(t_end),
         "steps": int(steps),
     }
+    if P.supply is not None:   # §8, as rammer_mj.results has them
+        s["p_s_min"] = -D.peak("neg_p_s", 0.0, t_stop)
+        s["p_s_mean_steady"] = mean("p_s")
+        s["q_pump_mean"] = mean("q_pump")
     c_max = D.peak("compression", 0.0, t_stop)
     x_r_max = D.peak("x_rammer", 0.0, t_stop)
     s.update(_cycle_keys(run, D, rammed, cycle))

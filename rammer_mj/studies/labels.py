@@ -11,7 +11,7 @@ from typing import Any
 
 from ..config import param
 
-__all__ = ["axis_label", "column_label", "display", "name", "value_text"]
+__all__ = ["axis_label", "column_label", "display", "identity", "name", "value_text"]
 
 # Short names where the key's description is long; the rest use the description.
 _NAMES = {
@@ -29,10 +29,13 @@ _NAMES = {
     "source.pressure_amplitude": "source pulsation amplitude",
     "solver.timestep": "time step",
     "control.reverse_position": "reverse position",
+    "supply.pump_flow": "pump flow limit",        # MODEL.md §8
+    "source.kind": "source",
+    "linear.circuit": "linear circuit",
 }
 
 # (scale from SI, unit) for people; the default is the key's own unit.
-_UNITS = {"Pa": (1e-6, "MPa"), "N/m": (1e-3, "kN/m")}
+_UNITS = {"Pa": (1e-6, "MPa"), "N/m": (1e-3, "kN/m"), "m³/s": (1e3, "L/s")}
 
 
 def display(key: str) -> tuple[float, str]:
@@ -95,3 +98,34 @@ _COLUMNS = {
 def column_label(column: str) -> tuple[str, str, float]:
     """(people's name, unit, scale) of a summary column; the raw name if it has none."""
     return _COLUMNS.get(column, (column, "", 1.0))
+
+
+def identity(cfg, varied=()) -> str:
+    """The run's identity in one line — round (preset, mass, kind), tray friction, k_RAM,
+    supply — leaving out what a study varies (its values are on the axes)."""
+    from ..table1 import band
+
+    varied = set(varied)
+    parts = []
+    if not varied & {"ammunition.projectile_mass", "ammunition.preset", "ammunition.kind"}:
+        preset = "" if cfg["ammunition.preset"] == "custom" else f"{cfg['ammunition.preset']} "
+        parts.append(f"{preset}round {cfg['ammunition.projectile_mass']:g} kg "
+                     f"({band(cfg['ammunition.kind']).label})")
+    if "mechanics.tray_friction" not in varied:
+        parts.append(f"tray friction f = {cfg['mechanics.tray_friction']:g}")
+    if "mechanics.linkage_stiffness" not in varied:
+        parts.append(f"k_RAM = {cfg['mechanics.linkage_stiffness'] / 1e3:g} kN/m")
+    if cfg["source.kind"] == "pump":   # MODEL.md §8: the supply node instead of eq. 15
+        cut = cfg["supply.compensator_pressure"] + cfg["supply.compensator_band"]
+        parts.append(f"supply: pump {cfg['supply.pump_flow'] * 1e3:.2g} L/s, "
+                     f"{cut / 1e6:.2f} MPa")
+    elif not varied & {"source.pressure_mean", "source.pressure_amplitude"}:
+        supply = f"supply {cfg['source.pressure_mean'] / 1e6:g} MPa"
+        if cfg["source.pressure_amplitude"] > 0:
+            supply += (f" ± {cfg['source.pressure_amplitude'] / 1e6:g} MPa at "
+                       f"{cfg['source.pulsation_frequency']:g} Hz")
+        parts.append(supply)
+    elif "source.pressure_amplitude" not in varied and cfg["source.pressure_amplitude"] > 0:
+        parts.append(f"supply pulsation ± {cfg['source.pressure_amplitude'] / 1e6:g} MPa at "
+                     f"{cfg['source.pulsation_frequency']:g} Hz")
+    return ", ".join(parts)

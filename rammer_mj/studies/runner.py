@@ -116,7 +116,7 @@ def _run(study: Study, todo: Sequence[int], done: dict[int, dict[str, Any]], poo
 
 
 def run_trials(store, trials: Sequence[Mapping[str, Any]], pool: Pool, *,
-               progress: bool | None = False) -> list[dict[str, Any]]:
+               progress: bool | None = False, check: bool = True) -> list[dict[str, Any]]:
     """Rows for ``trials`` (inputs): from the store where it has them, else run and stored.
 
     For a study that grows as it goes (an optimiser's generations, a fit's
@@ -124,11 +124,14 @@ def run_trials(store, trials: Sequence[Mapping[str, Any]], pool: Pool, *,
     (study.json rewritten), the missing ones run on ``pool``, each row appended
     as it finishes; the rows come back in the order of ``trials``.  Opened with
     ``resume=True``, a store finds what an earlier run finished, so nothing on
-    disk is computed again.
+    disk is computed again.  ``check=False``: a trial no engine would run is not a refusal
+    of the whole batch but its own row's ``error`` (an optimiser's design out of reach of
+    the step checks is a failed design, not the end of the run).
     """
     idx = store.extend(trials)
     todo = [i for i in dict.fromkeys(idx) if i not in store.rows]
-    check_trials(store.study, todo)
+    if check:
+        check_trials(store.study, todo)
     _run(store.study, todo, store.rows, pool, store, progress, store.out)
     return [store.rows[i] for i in idx]
 
@@ -137,6 +140,7 @@ def run_study(study: Study, executor=None, out: str | Path | None = None, *,
               workers: int | None = None, resume: bool = False, progress: bool | None = None,
               plot: bool = True, on_start: Callable[[int, int], None] | None = None,
               on_note: Callable[[str], None] | None = None, pool: Pool | None = None,
+              plot_file: tuple[str, Callable[[Study, list], bytes]] | None = None,
               ) -> list[dict[str, Any]]:
     """Run the missing trials of ``study``; return all its rows in index order.
 
@@ -144,7 +148,8 @@ def run_study(study: Study, executor=None, out: str | Path | None = None, *,
     the trials missing there.  ``on_start(n_done, n_todo)`` is called once the
     folder is read; ``on_note(line)`` with each thing found and done (a
     dropped row, a rewritten study.json).  Ctrl-C raises
-    :class:`StudyInterrupted` with the count of rows saved.
+    :class:`StudyInterrupted` with the count of rows saved.  ``plot_file = (name,
+    fn(study, rows) -> PNG bytes)`` draws another plot than sweep.png (the seating map).
     """
     from .store import Store
 
@@ -174,7 +179,8 @@ def run_study(study: Study, executor=None, out: str | Path | None = None, *,
         if store is not None:
             from .plot_sweep import plot_study
 
-            store.finish(rows, (lambda: plot_study(study, rows)) if plot else None)
+            name, draw = plot_file if plot_file is not None else ("sweep.png", plot_study)
+            store.finish(rows, (lambda: draw(study, rows)) if plot else None, name)
         return rows
     finally:
         if store is not None:
