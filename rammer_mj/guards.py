@@ -221,8 +221,8 @@ class TrialGuard:
         V = np.asarray([v_end], float)
         H = np.zeros((1, self.width))
         H[0, 1:3] = p_end
-        if self.pump and self.carry is not None:   # p_s after the last step: as before it
-            H[0, 4] = self.carry[3][4]
+        if self.pump:   # p_s after the last step (the trial synced the circuit before)
+            H[0, 4] = self.circuit.supply.p
         self._check_mujoco(data, n_end)
         self._check(np.array([n_end]), Q, V, H)
         self._check_balance(n_end * self.dt, final=True)
