@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import rammer_mj.simulation as sim_mod
-from rammer_mj import ConfigError, check_timestep, load_config, run_trial, step_limits
+from rammer_mj import ConfigError, GuardError, check_timestep, load_config, run_trial, step_limits
 from rammer_mj.stability import linearised_system
 
 
@@ -71,22 +71,25 @@ def test_a_barely_resolved_linkage_runs_with_a_warning():
 @pytest.mark.parametrize("factor,stable", [(0.9, True), (1.6, False)])
 def test_the_rk4_limit_is_where_the_simulation_really_blows_up(monkeypatch, tmp_path, factor,
                                                               stable):
-    """Stiff motor damping b_D: below the computed limit the ram is right, above it diverges."""
+    """Stiff motor damping b_D: below the computed limit the ram is right, above it diverges
+    (and the runtime guards, issue 9 §1b, stop it rather than report it)."""
     cfg = load_config(overrides={"linear.damping": 3e5})
     dt = factor * step_limits(cfg).dt_rk4
     cfg = cfg.replace({"solver.timestep": dt, "solver.duration": 0.3})
     monkeypatch.setattr(sim_mod, "check_timestep", step_limits)  # let it try
     monkeypatch.chdir(tmp_path)  # MuJoCo logs its instability warning to MUJOCO_LOG.TXT
+    if not stable:
+        with pytest.raises(GuardError) as err:
+            sim_mod.Simulation(cfg).run()
+        assert err.value.retry and err.value.t < 0.3
+        return
     r = sim_mod.Simulation(cfg).run()
     finite = np.all(np.isfinite(r["v_rammer"]))
     tame = finite and np.abs(r["v_rammer"]).max() < 10.0
-    if stable:
-        ref = run_trial(cfg, engine="reference")
-        n = min(len(r["t"]), len(ref["t"]))
-        assert tame
-        assert np.abs(r["v_rammer"][:n] - ref["v_rammer"][:n]).max() < 1e-3
-    else:
-        assert not tame
+    ref = run_trial(cfg, engine="reference")
+    n = min(len(r["t"]), len(ref["t"]))
+    assert tame
+    assert np.abs(r["v_rammer"][:n] - ref["v_rammer"][:n]).max() < 1e-3
 
 
 # ---------------------------------------------------------------------------------------------
