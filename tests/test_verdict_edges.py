@@ -175,11 +175,15 @@ def test_front_stop_warning_at_the_stroke():
 def test_duration_warning_either_side_of_the_time_to_ram():
     t_ram = trial().summary["t_ram"]
     enough = trial(solver__duration=t_ram + 2 * DT).summary
-    short = trial(solver__duration=t_ram - 2 * DT).summary
+    n_short = math.floor(t_ram / DT) - 2          # a duration of whole steps, as people type
+    short = trial(solver__duration=n_short * DT).summary
     assert enough["rammed"] and kinds(enough) == []
     assert enough["t_ram"] == t_ram
     assert not short["rammed"] and short["reason"] == "duration exceeded"
     assert kinds(short) == ["within solver.duration"] and short["verdict"] == "not rammed"
+    # the trial runs up to solver.duration itself, not a step short of it
+    assert short["t_end"] == pytest.approx(n_short * DT, abs=1e-9)
+    assert short["steps"] == n_short
 
 
 def test_timestep_warning_at_30_steps_per_linkage_half_period():
