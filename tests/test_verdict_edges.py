@@ -273,3 +273,16 @@ def test_not_rammed_says_the_rammer_reached_its_front_stop():
     assert float(r["x_rammer"].max()) >= r.config["linear.stroke"] - 1e-4
     assert "short of the end position; the rammer reached its front stop" in s["outcome_detail"]
     assert "front stop" in kinds(s)
+
+
+def test_the_distributor_column_switches_at_the_reversal_sample():
+    """The distributor reads 'switching' from the sample of t_reverse on and 'retract' from
+    t_reverse + control.switch_time on (MODEL.md §7c), not a sample late."""
+    r = cycle()
+    s, t, words = r.summary, r["t"], r["distributor"]
+    for when, before, after in ((s["t_reverse"], "extend", "switching"),
+                                (s["t_reverse"] + r.config["control.switch_time"], "switching",
+                                 "retract")):
+        k = int(np.searchsorted(t, when - 1e-9 * r.config["solver.timestep"]))
+        assert abs(t[k] - when) < 1e-9 * r.config["solver.timestep"] or t[k - 1] < when < t[k]
+        assert words[k - 1] == before and words[k] == after, (when, words[k - 1], words[k])
