@@ -55,7 +55,7 @@ ABS = {
     "t_ram": (2e-5, 6.1e-6),
     "t_end": (2e-5, 6.1e-6),
     "t_engage": (1e-5, 2.8e-6),
-    "gap_at_end": (1e-4, 1e-6),
+    "gap_at_end": (1e-5, 1e-6),       # issue 14: 1e-4 let a 60 µm error of x_r(t_ram) pass
 }
 RESOLVED_COMPRESSION = 1e-4  # m: engaged_at_end is compared where |c(t_ram)| exceeds this
 
