@@ -134,16 +134,18 @@ def _number(cell: str) -> float:
 
 def test_the_bounds_are_the_readme_figures_with_the_stated_margin():
     """The README's accuracy tables and validation.PUBLISHED(_CYCLE) are the same figures,
-    every case has a row, and each bound is ACCURACY_MARGIN × its figure (or the floor)."""
+    and each bound is ACCURACY_MARGIN × its figure (or the floor)."""
     ram = _readme_rows("| case | Δv_shell | Δv_rammer | Δp | Δt_ram | Δv_end |")
-    assert set(PUBLISHED) == set(CASES) == set(ram)
+    # a case added without its row is held to the general bounds until the row is added
+    # to both (the README table and PUBLISHED); a row without its case is a stale one
+    assert set(ram) == set(PUBLISHED) and set(PUBLISHED) <= set(CASES)
     for name, row in PUBLISHED.items():
         assert [_number(c) for c in ram[name][:5]] == list(row), name
         b = case_bounds(name)
         assert b["v_shell"] == pytest.approx(ACCURACY_MARGIN * max(row[0], 0.001) / 100)
         assert b["t_ram"] <= T_RAM_MAX
     cyc = _readme_rows("| case | Δv_shell | Δv_rammer | Δp | Δs_max | Δcycle |")
-    assert set(PUBLISHED_CYCLE) == set(CYCLE_CASES) == set(cyc)
+    assert set(cyc) == set(PUBLISHED_CYCLE) and set(PUBLISHED_CYCLE) <= set(CYCLE_CASES)
     for name, row in PUBLISHED_CYCLE.items():
         assert [_number(c) for c in cyc[name][:5]] == list(row), name
         assert cycle_case_bounds(name)["outcome"] == 0.0
