@@ -17,7 +17,11 @@ lost to the generations' barriers and the parent's own work, and to whatever
 else the shared machine runs); and the CPU ratio, the serial run's CPU time
 over the pooled run's (workers and parent): the work the pool adds, which the
 machine's load does not change.  The load average is printed before and after:
-on a busy machine the wall-clock ratio carries its noise.
+on a busy machine the wall-clock ratio carries its noise.  So before each run a
+2 s spin measures the capacity the machine gives one process (C1) and two (C2,
+CPU seconds per second in all): the calibrated efficiency ``(T1/T2)·C1/C2`` is
+the speed-up over what two processes could get at that moment (on a quiet
+2-core machine C2 = 2·C1 and it is the plain efficiency).
 """
 
 from __future__ import annotations
@@ -45,6 +49,23 @@ def _problem(cases: int, popsize: int):
         "optimizer": {"seed": 4, "popsize": popsize, "maxiter": 2, "polish": False},
         "robustness": {"samples": 0},
     }, "bench")
+
+
+def _spin(seconds: float) -> float:
+    t0, w0 = time.process_time(), time.perf_counter()
+    while time.perf_counter() - w0 < seconds:
+        pass
+    return (time.process_time() - t0) / seconds
+
+
+def _capacity(seconds: float = 2.0) -> tuple[float, float]:
+    """(CPU/s one spinning process gets, CPU/s two get together), now."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    one = _spin(seconds)
+    with ProcessPoolExecutor(2) as ex:
+        two = sum(ex.map(_spin, [seconds, seconds]))
+    return one, two
 
 
 def _children_cpu() -> float:
@@ -76,16 +97,26 @@ def main() -> None:
     best = {1: None, 2: None}
     cpu = {1: 0.0, 2: 0.0}
     total = {1: 0.0, 2: 0.0}
+    cal = []
     out = {}
     for r in range(args.repeat):
+        walls = {}
+        caps = {}
         for w in (1, 2):
+            caps[w] = _capacity()
             wall, c, tot, (res, designs) = _one(w, args.cases, args.popsize)
+            walls[w] = wall
             print(f"  round {r + 1}, {w} worker{'s' if w > 1 else ''}: {wall:.1f} s wall, "
                   f"{tot:.1f} s CPU, {res.counts['designs']} designs, "
                   f"{res.counts['trials_computed']} trials")
             if best[w] is None or wall < best[w]:
                 best[w], cpu[w], total[w] = wall, c, tot
             out[w] = (res, designs)
+        c1 = caps[1][0]
+        c2 = caps[2][1]
+        cal.append(walls[1] / walls[2] * c1 / c2)
+        print(f"  round {r + 1}: capacity C1 = {c1:.2f}, C2 = {c2:.2f} CPU/s; speed-up "
+              f"{walls[1] / walls[2]:.2f}; calibrated efficiency {100 * cal[-1]:.0f} %")
     (r1, d1), (_, d2) = out[1], out[2]
     assert d1 == d2, "workers=1 and workers=2 evaluated different designs"
     n_d, n_t = r1.counts["designs"], r1.counts["trials_computed"]
@@ -99,6 +130,8 @@ def main() -> None:
           f"serial run's CPU / wall = {100 * cpu[1] / t1:.0f} %")
     print(f"CPU ratio serial / pooled (workers + parent) = {100 * total[1] / total[2]:.0f} %; "
           f"CPU per trial {total[1] / n_t:.3f} s")
+    print("calibrated efficiency (T1/T2)·C1/C2 per round: "
+          + ", ".join(f"{100 * c:.0f} %" for c in cal))
     print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
 
 
