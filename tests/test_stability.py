@@ -7,6 +7,7 @@ import pytest
 
 import rammer_mj.simulation as sim_mod
 from rammer_mj import ConfigError, check_timestep, load_config, run_trial, step_limits
+from rammer_mj.guards import GuardError
 from rammer_mj.stability import linearised_system
 
 
@@ -76,17 +77,17 @@ def test_the_rk4_limit_is_where_the_simulation_really_blows_up(monkeypatch, tmp_
     dt = factor * step_limits(cfg).dt_rk4
     cfg = cfg.replace({"solver.timestep": dt, "solver.duration": 0.3})
     monkeypatch.setattr(sim_mod, "check_timestep", step_limits)  # let it try
-    monkeypatch.chdir(tmp_path)  # MuJoCo logs its instability warning to MUJOCO_LOG.TXT
+    monkeypatch.chdir(tmp_path)
+    if not stable:   # the runtime guards stop the divergence (rammer_mj.guards, issue 9)
+        with pytest.raises(GuardError):
+            sim_mod.Simulation(cfg).run()
+        assert not list(tmp_path.iterdir())   # and MuJoCo's warning leaves no MUJOCO_LOG.TXT
+        return
     r = sim_mod.Simulation(cfg).run()
-    finite = np.all(np.isfinite(r["v_rammer"]))
-    tame = finite and np.abs(r["v_rammer"]).max() < 10.0
-    if stable:
-        ref = run_trial(cfg, engine="reference")
-        n = min(len(r["t"]), len(ref["t"]))
-        assert tame
-        assert np.abs(r["v_rammer"][:n] - ref["v_rammer"][:n]).max() < 1e-3
-    else:
-        assert not tame
+    assert np.all(np.isfinite(r["v_rammer"])) and np.abs(r["v_rammer"]).max() < 10.0
+    ref = run_trial(cfg, engine="reference")
+    n = min(len(r["t"]), len(ref["t"]))
+    assert np.abs(r["v_rammer"][:n] - ref["v_rammer"][:n]).max() < 1e-3
 
 
 # ---------------------------------------------------------------------------------------------
