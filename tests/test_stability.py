@@ -82,6 +82,7 @@ def test_the_rk4_limit_is_where_the_simulation_really_blows_up(monkeypatch, tmp_
         with pytest.raises(GuardError) as err:
             sim_mod.Simulation(cfg).run()
         assert err.value.retry and err.value.t < 0.3
+        assert not list(tmp_path.iterdir())   # and MuJoCo's warning leaves no MUJOCO_LOG.TXT
         return
     r = sim_mod.Simulation(cfg).run()
     finite = np.all(np.isfinite(r["v_rammer"]))
