@@ -221,4 +221,7 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    from _machine import machine_load
+
+    with machine_load():
+        main()

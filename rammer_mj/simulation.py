@@ -190,28 +190,29 @@ class Simulation:
             t = n * dt
             add_q(q)
             add_v(v)
-            if reversed_ and rotary and ctl.t_neutral is None and q[ir] <= x_home:
-                # §7c neutral from the moment the returning rammer crossed x_home inside
-                # the last step (its ramp is linear in time, so a start in the past is
-                # exact from now on)
-                x_was = q_prev[ir]
-                t_home = t - dt + dt * (x_was - x_home) / (x_was - q[ir]) if x_was > x_home \
-                    else t
-                circuit.neutral(t_home, cfg["rotary.opening_time"])
-                ctl.t_neutral = t_home
-                n_home = int(math.ceil((t_home + cfg["rotary.opening_time"]) / dt - 1e-9))
-                advance = circuit.advance
-                settled = False
-            if pending is not None:
-                circuit.reverse(t, cfg["control.switch_time"])
-                ctl.t_reverse, ctl.cause, reversed_ = t, pending, True
-                advance = circuit.advance
-                pending = None
-                settled = False
-            elif not settled and circuit.settle(t):
-                # the ramp is over: the standing distributor on its fast stepper
-                advance = circuit.advance
-                settled = True
+            if cycle:   # (a ram has no reversal, no neutral, no ramp to finish)
+                if reversed_ and rotary and ctl.t_neutral is None and q[ir] <= x_home:
+                    # §7c neutral from the moment the returning rammer crossed x_home inside
+                    # the last step (its ramp is linear in time, so a start in the past is
+                    # exact from now on)
+                    x_was = q_prev[ir]
+                    t_home = t - dt + dt * (x_was - x_home) / (x_was - q[ir]) if x_was > x_home \
+                        else t
+                    circuit.neutral(t_home, cfg["rotary.opening_time"])
+                    ctl.t_neutral = t_home
+                    n_home = int(math.ceil((t_home + cfg["rotary.opening_time"]) / dt - 1e-9))
+                    advance = circuit.advance
+                    settled = False
+                if pending is not None:
+                    circuit.reverse(t, cfg["control.switch_time"])
+                    ctl.t_reverse, ctl.cause, reversed_ = t, pending, True
+                    advance = circuit.advance
+                    pending = None
+                    settled = False
+                elif not settled and circuit.settle(t):
+                    # the ramp is over: the standing distributor on its fast stepper
+                    advance = circuit.advance
+                    settled = True
             vd = v[idrive_v]
             hyd = advance(t, dt, q[idrive_q], vd, (vd - drive_v_prev) / dt if n else 0.0)
             ctrl[0] = hyd[0]
