@@ -16,21 +16,10 @@ __all__ = ["CYCLE_ONLY", "NUMERIC", "ROW_KEYS", "WORDS", "label", "scale"]
 # Every summary key a trial's row carries in an optimisation's store.
 ROW_KEYS = SUMMARY_COLUMNS
 
-# (people's name, unit, scale from SI) beyond studies.labels' table.
-_MORE = {
-    "cycle_time": ("cycle time", "s", 1.0),
-    "oil_cycle": ("oil per cycle", "L", 1e3),
-    "f_link_max": ("peak linkage force", "kN", 1e-3),
-    "f_band_max": ("peak band force", "kN", 1e-3),
-    "f_retention": ("retention force", "kN", 1e-3),
-    "f_held": ("held thrust", "kN", 1e-3),
-    "retention_margin": ("retention margin", "", 1.0),
-    "s_max": ("seating depth", "mm", 1e3),
-    "t_reverse": ("reversal at", "s", 1.0),
-    "p1_max_cycle": ("peak p1 over the cycle", "MPa", 1e-6),
-    "p2_max_cycle": ("peak p2 over the cycle", "MPa", 1e-6),
-    "gap_at_end": ("gap at the end position", "mm", 1e3),
-}
+# The cycle's keys (MODEL.md §7d) a constraint can bound, beyond the ram's; their people's
+# names and units are studies.labels' (column_label).
+_MORE = ("cycle_time", "oil_cycle", "f_link_max", "f_band_max", "f_retention", "f_held",
+         "retention_margin", "s_max", "t_reverse", "p1_max_cycle", "p2_max_cycle", "gap_at_end")
 
 # Keys with a number a constraint can bound and an objective can sum.
 NUMERIC = ("t_ram", "v_shell_end", "v_rammer_end", "t_engage", "p1_max", "p2_max",
@@ -49,7 +38,7 @@ CYCLE_ONLY = ("outcome", "s_max", "f_band_max", "f_retention", "retention_margin
 
 def label(key: str) -> tuple[str, str, float]:
     """(people's name, unit, scale from SI) of a summary key."""
-    return _MORE.get(key) or column_label(key)
+    return column_label(key)
 
 
 def scale(key: str) -> float:
