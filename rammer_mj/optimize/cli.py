@@ -9,7 +9,6 @@ command with ``--resume`` carries on without computing them again).
 from __future__ import annotations
 
 import shlex
-import signal
 import sys
 from pathlib import Path
 
@@ -18,10 +17,6 @@ from ..output import out_arg
 from ..studies.trial import default_workers
 
 __all__ = ["cmd_optimize", "register"]
-
-
-def _on_sigterm(signum, frame):
-    raise KeyboardInterrupt
 
 
 def _resume_command(args, out: Path) -> str:
@@ -37,8 +32,7 @@ def cmd_optimize(args) -> int:
     from ..cli import default_out
     from ..output import out_path
     from ..studies.cli import _dask_executor
-    from ..studies.executor import SweepError
-    from ..studies.runner import StudyInterrupted
+    from ..studies.command import study_run
     from .outputs import report_lines
     from .problem import load_problem
     from .run import check_problem, optimize
@@ -57,12 +51,12 @@ def cmd_optimize(args) -> int:
         if not quiet:
             print(f"optimize: {line}", file=sys.stderr)
 
-    client = cluster = None
-    old_term = signal.signal(signal.SIGTERM, _on_sigterm)
-    try:
+    with study_run("optimize", _resume_command(args, out), out, "carry on with",
+                   of_total=False) as run:
         executor = None
         if args.dask:
             client, cluster = _dask_executor(args.dask, workers)
+            run.closers += [client, cluster]
             executor = client.get_executor()
         if not quiet:
             where = f"Dask {args.dask}" if args.dask else f"{workers} worker" + \
@@ -73,19 +67,8 @@ def cmd_optimize(args) -> int:
                   f"{out}", file=sys.stderr)
         res = optimize(problem, out, executor=executor, workers=workers, resume=args.resume,
                        progress=False, on_note=note, plot=not args.no_plot)
-    except StudyInterrupted as err:
-        print(f"rammer-mj optimize: interrupted; {err.saved} trials are saved in {out}; carry "
-              f"on with: {_resume_command(args, out)}", file=sys.stderr)
-        return 130
-    except SweepError as err:
-        print(f"rammer-mj optimize: {err} ({_resume_command(args, out)})", file=sys.stderr)
-        return 1
-    finally:
-        signal.signal(signal.SIGTERM, old_term)
-        if client is not None:
-            client.close()
-        if cluster is not None:
-            cluster.close()
+    if run.status is not None:
+        return run.status
     if not quiet:
         print("\n".join(report_lines(problem, res)))
         c = res.counts

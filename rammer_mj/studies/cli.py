@@ -10,14 +10,13 @@ from __future__ import annotations
 
 import argparse
 import shlex
-import signal
 import sys
 import time
 from pathlib import Path
 
 from ..config import ConfigError
 from ..output import out_arg
-from .executor import Pool, SweepError
+from .executor import Pool
 from .store import RESULTS_CSV, read_study
 from .trial import default_workers, one_line
 
@@ -43,10 +42,6 @@ def _dask_executor(address: str, workers: int):
                           f"({one_line(err)}); check the address (e.g. tcp://host:8786) "
                           "or use --dask local") from None
     return client, None
-
-
-def _on_sigterm(signum, frame):
-    raise KeyboardInterrupt
 
 
 def _resume_command(args, out: Path) -> str:
@@ -82,8 +77,9 @@ def _study(args, out: Path):
 def cmd_sweep(args) -> int:
     from ..cli import default_out
     from ..output import out_path
+    from .command import study_run
     from .report import print_report
-    from .runner import StudyInterrupted, run_study
+    from .runner import run_study
 
     if args.workers is not None and args.workers < 1:
         raise ConfigError(f"--workers {args.workers}: use a whole number ≥ 1")
@@ -101,18 +97,18 @@ def cmd_sweep(args) -> int:
         print(f"rammer-mj sweep: note: Sobol points are balanced for a power of two samples; "
               f"{n} is not one (use {p2} or {2 * p2})", file=sys.stderr)
 
-    client = cluster = None
-    old_term = signal.signal(signal.SIGTERM, _on_sigterm)
     t0 = time.perf_counter()
     ran = [0]
 
     def note(line: str) -> None:
         print(f"rammer-mj sweep: {line}", file=sys.stderr)
 
-    try:
+    with study_run("sweep", _resume_command(args, out), out / RESULTS_CSV,
+                   "complete the sweep with") as run:
         executor = None
         if args.dask:
             client, cluster = _dask_executor(args.dask, workers)
+            run.closers += [client, cluster]
             executor = client.get_executor()
         pool = Pool(executor, workers)
 
@@ -136,20 +132,8 @@ def cmd_sweep(args) -> int:
         rows = run_study(study, None, out, pool=pool, resume=args.resume,
                          progress=False if quiet else None, plot=not args.no_plot,
                          on_start=on_start, on_note=note)
-    except StudyInterrupted as err:
-        print(f"rammer-mj sweep: interrupted; {err.saved} of {err.total} trials are saved in "
-              f"{out / RESULTS_CSV}; complete the sweep with: {_resume_command(args, out)}",
-              file=sys.stderr)
-        return 130
-    except SweepError as err:
-        print(f"rammer-mj sweep: {err} ({_resume_command(args, out)})", file=sys.stderr)
-        return 1
-    finally:
-        signal.signal(signal.SIGTERM, old_term)
-        if client is not None:
-            client.close()
-        if cluster is not None:
-            cluster.close()
+    if run.status is not None:
+        return run.status
     n_err = sum(1 for r in rows if r.get("error"))
     if not quiet:
         dt = time.perf_counter() - t0

@@ -9,14 +9,13 @@ from __future__ import annotations
 
 import argparse
 import shlex
-import signal
 import sys
 import time
 from pathlib import Path
 
 from ..config import ConfigError
 from ..output import out_arg
-from .executor import Pool, SweepError
+from .executor import Pool
 from .store import RESULTS_CSV, read_study
 from .trial import default_workers
 
@@ -57,7 +56,7 @@ def _study(args, out: Path):
 def cmd_seating_map(args) -> int:
     from ..cli import default_out
     from ..output import out_path
-    from .runner import StudyInterrupted
+    from .command import study_run
     from .seating_map import map_lines, run_map
 
     if args.workers is not None and args.workers < 1:
@@ -83,21 +82,13 @@ def cmd_seating_map(args) -> int:
     def note(line: str) -> None:
         print(f"rammer-mj seating-map: {line}", file=sys.stderr)
 
-    old_term = signal.signal(signal.SIGTERM, _on_sigterm)
-    try:
+    with study_run("seating-map", _resume_command(args, out), out / RESULTS_CSV,
+                   "complete the map with") as run:
         m = run_map(study, out, resume=args.resume, pool=pool,
                     progress=False if args.quiet else None, plot=not args.no_plot,
                     on_start=on_start, on_note=note)
-    except StudyInterrupted as err:
-        print(f"rammer-mj seating-map: interrupted; {err.saved} of {err.total} trials are saved "
-              f"in {out / RESULTS_CSV}; complete the map with: {_resume_command(args, out)}",
-              file=sys.stderr)
-        return 130
-    except SweepError as err:
-        print(f"rammer-mj seating-map: {err} ({_resume_command(args, out)})", file=sys.stderr)
-        return 1
-    finally:
-        signal.signal(signal.SIGTERM, old_term)
+    if run.status is not None:
+        return run.status
     rows = m.rows
     if not args.quiet:
         from .plot_seating_map import title_lines
@@ -115,10 +106,6 @@ def cmd_seating_map(args) -> int:
               f"column), e.g. #{first['index']}: {first['error']}", file=sys.stderr)
         return 1
     return 0
-
-
-def _on_sigterm(signum, frame):
-    raise KeyboardInterrupt
 
 
 def register(sub) -> None:
