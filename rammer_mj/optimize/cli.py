@@ -8,7 +8,6 @@ command with ``--resume`` carries on without computing them again).
 
 from __future__ import annotations
 
-import shlex
 import sys
 from pathlib import Path
 
@@ -20,12 +19,10 @@ __all__ = ["cmd_optimize", "register"]
 
 
 def _resume_command(args, out: Path) -> str:
-    cmd = ["rammer-mj", "optimize", args.problem, "--resume", "--out", str(out)]
-    if args.dask:
-        cmd += ["--dask", args.dask]
-    if args.workers:
-        cmd += ["--workers", str(args.workers)]
-    return shlex.join(cmd)
+    from ..studies.command import resume_command
+
+    return resume_command(["optimize", args.problem], out, dask=args.dask,
+                          workers=args.workers)
 
 
 def cmd_optimize(args) -> int:

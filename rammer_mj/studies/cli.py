@@ -9,7 +9,6 @@ saying how many trials are saved and the exact command that completes it.
 from __future__ import annotations
 
 import argparse
-import shlex
 import sys
 import time
 from pathlib import Path
@@ -46,14 +45,10 @@ def _dask_executor(address: str, workers: int):
 
 def _resume_command(args, out: Path) -> str:
     """The exact command that completes this sweep."""
-    cmd = ["rammer-mj", "sweep", "--resume", "--out", str(out)]
-    if args.dask:
-        cmd += ["--dask", args.dask]
-    if args.workers:
-        cmd += ["--workers", str(args.workers)]
-    if args.no_plot:
-        cmd.append("--no-plot")
-    return shlex.join(cmd)
+    from .command import resume_command
+
+    return resume_command(["sweep"], out, dask=args.dask, workers=args.workers,
+                          no_plot=args.no_plot)
 
 
 def _study(args, out: Path):

@@ -10,6 +10,7 @@ cluster given to :attr:`StudyRun.closers` are closed on the way out, whatever ha
 from __future__ import annotations
 
 import contextlib
+import shlex
 import signal
 import sys
 from collections.abc import Iterator
@@ -18,7 +19,21 @@ from pathlib import Path
 from .executor import SweepError
 from .runner import StudyInterrupted
 
-__all__ = ["StudyRun", "study_run"]
+__all__ = ["StudyRun", "resume_command", "study_run"]
+
+
+def resume_command(words: list[str], out: Path, *, dask: str | None = None,
+                   workers: int | None = None, no_plot: bool = False) -> str:
+    """The exact command that carries a study on: ``rammer-mj WORDS --resume --out OUT``
+    and the options it ran with."""
+    cmd = ["rammer-mj", *words, "--resume", "--out", str(out)]
+    if dask:
+        cmd += ["--dask", dask]
+    if workers:
+        cmd += ["--workers", str(workers)]
+    if no_plot:
+        cmd.append("--no-plot")
+    return shlex.join(cmd)
 
 
 def _on_sigterm(signum, frame):

@@ -8,7 +8,6 @@ after saying how many trials are saved and the command that completes it.
 from __future__ import annotations
 
 import argparse
-import shlex
 import sys
 import time
 from pathlib import Path
@@ -23,12 +22,9 @@ __all__ = ["cmd_seating_map", "register"]
 
 
 def _resume_command(args, out: Path) -> str:
-    cmd = ["rammer-mj", "seating-map", "--resume", "--out", str(out)]
-    if args.workers:
-        cmd += ["--workers", str(args.workers)]
-    if args.no_plot:
-        cmd.append("--no-plot")
-    return shlex.join(cmd)
+    from .command import resume_command
+
+    return resume_command(["seating-map"], out, workers=args.workers, no_plot=args.no_plot)
 
 
 def _study(args, out: Path):
